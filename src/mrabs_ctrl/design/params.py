@@ -1,0 +1,177 @@
+"""Frozen parameter dataclasses of a design (vehicle, resistances, brakes).
+
+Every field carries its unit in the comment and in ``metadata["unit"]``; the loader
+(:mod:`mrabs_ctrl.design.load`) checks each numeric field against ``metadata["gt"]`` /
+``metadata["ge"]`` / ``metadata["le"]`` / ``metadata["lt"]`` bounds and rejects NaN and inf.
+Cross-field rules (``r_inner < r_outer``, ``a + b = wheelbase``, ...) live in
+:func:`mrabs_ctrl.design.load.check_design`.
+
+There are no defaults: a design file states every number, with its source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = [
+    "CarlsonLaw",
+    "Coil",
+    "Design",
+    "G",
+    "Geometry",
+    "HydraulicBrake",
+    "MRBrake",
+    "PowerLaw",
+    "Resistances",
+    "Vehicle",
+    "Wheel",
+    "WheelBrake",
+]
+
+G: float = 9.80665
+"""Standard gravity [m/s^2]."""
+
+
+def _f(unit: str, **bounds: float) -> Any:
+    """Field with a unit and bounds in its metadata (required: no default)."""
+    return field(metadata={"unit": unit, **bounds})
+
+
+@dataclass(frozen=True)
+class Wheel:
+    """One wheel with its spin inertia."""
+
+    radius: float = _f("m", gt=0.0)  # effective rolling radius R [m]
+    inertia: float = _f("kg m^2", gt=0.0)  # wheel (+ disc + tyre) spin inertia J [kg m^2]
+    engine_inertia: float = _f("kg m^2", ge=0.0)  # engine inertia at the crank I_e [kg m^2]
+    gear_ratio: float = _f("-", ge=0.0)  # crank / wheel speed psi (0: clutch open) [-]
+
+    @property
+    def effective_inertia(self) -> float:
+        """Spin inertia seen by the wheel, ``J + psi^2 * I_e`` [kg m^2] (SPEC §4)."""
+        return self.inertia + self.gear_ratio**2 * self.engine_inertia
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """In-plane geometry of a two-wheeler (motorcycle only)."""
+
+    wheelbase: float = _f("m", gt=0.0)  # L [m]
+    cg_to_front: float = _f("m", gt=0.0)  # a, CG to front axle (horizontal) [m]
+    cg_to_rear: float = _f("m", gt=0.0)  # b, CG to rear axle (horizontal) [m]
+    cg_height: float = _f("m", ge=0.0)  # h, CG height above ground [m]
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Vehicle body: kind, mass, geometry and wheels (front first)."""
+
+    kind: str = field(metadata={"choices": ("motorcycle", "quarter_car")})
+    mass: float = _f("kg", gt=0.0)  # total mass m (quarter car: corner mass) [kg]
+    geometry: Geometry | None = field(metadata={"optional": True})  # motorcycle only
+    wheel_names: tuple[str, ...] = field(metadata={"unit": "-"})  # ("front", "rear") | ("wheel",)
+    wheels: tuple[Wheel, ...] = field(metadata={"unit": "-"})  # same order as wheel_names
+
+    @property
+    def n_wheels(self) -> int:
+        """Number of braked wheels (1 for the quarter car, 2 for the motorcycle)."""
+        return len(self.wheels)
+
+    def wheel_index(self, name: str) -> int:
+        """Index of the wheel called ``name``; raises ``ValueError`` naming the choices."""
+        if name not in self.wheel_names:
+            raise ValueError(
+                f"unknown wheel {name!r}: this vehicle has {', '.join(self.wheel_names)}"
+            )
+        return self.wheel_names.index(name)
+
+
+@dataclass(frozen=True)
+class Resistances:
+    """Driving resistances (SPEC §4)."""
+
+    rolling_f0: float = _f("-", ge=0.0, lt=0.2)  # Wong f_0 [-]
+    rolling_fs: float = _f("-", ge=0.0, lt=0.2)  # Wong speed term f_s, (V/100 km/h)^2.5 [-]
+    air_density: float = _f("kg/m^3", ge=0.0)  # rho [kg/m^3]
+    drag_area: float = _f("m^2", ge=0.0)  # Cd * A [m^2]
+    grade: float = _f("rad", gt=-0.5, lt=0.5)  # road grade theta, + uphill [rad]
+
+
+@dataclass(frozen=True)
+class PowerLaw:
+    """Yield stress ``tau_y = min(k * H**beta, tau_max)``."""
+
+    k: float = _f("Pa (m/A)^beta", gt=0.0)  # coefficient [Pa (m/A)^beta]
+    beta: float = _f("-", gt=0.0, le=3.0)  # exponent [-]
+    tau_max: float = _f("Pa", gt=0.0)  # saturation cap [Pa]
+
+
+@dataclass(frozen=True)
+class CarlsonLaw:
+    """Yield stress ``tau_y = 271.7 kPa * phi**1.5239 * tanh(6.33e-6 * H)`` (Carlson)."""
+
+    phi: float = _f("-", gt=0.0, lt=0.6)  # iron volume fraction [-]
+
+
+@dataclass(frozen=True)
+class Coil:
+    """Brake coil and its amplifier (SPEC §3)."""
+
+    turns: int = _f("-", gt=0)  # n_c [-]
+    alpha: float = _f("1/m", gt=0.0)  # H = alpha * n_c * i magnetic-circuit factor [1/m]
+    resistance: float = _f("ohm", gt=0.0)  # R_c [ohm]
+    inductance: float = _f("H", gt=0.0)  # L [H]
+    i_max: float = _f("A", gt=0.0)  # amplifier current limit [A]
+    v_max: float = _f("V", gt=0.0)  # amplifier voltage limit [V]
+    drive: str = field(metadata={"choices": ("current", "voltage")})
+    loop_gain: float = _f("V/A", ge=0.0)  # inner current-loop gain (voltage drive) [V/A]
+
+    @property
+    def time_constant(self) -> float:
+        """Electrical time constant ``tau_e = L / R_c`` [s]."""
+        return self.inductance / self.resistance
+
+
+@dataclass(frozen=True)
+class MRBrake:
+    """Multi-disc Bingham-plastic MR brake (SPEC §3)."""
+
+    faces: int = _f("-", gt=0)  # N fluid-wetted faces [-]
+    r_inner: float = _f("m", gt=0.0)  # r_i [m]
+    r_outer: float = _f("m", gt=0.0)  # r_o [m]
+    gap: float = _f("m", gt=0.0)  # fluid gap h [m]
+    viscosity: float = _f("Pa s", ge=0.0)  # plastic viscosity mu_p [Pa s]
+    yield_stress: PowerLaw | CarlsonLaw = field(metadata={"unit": "-"})
+    coil: Coil = field(metadata={"unit": "-"})
+
+
+@dataclass(frozen=True)
+class HydraulicBrake:
+    """Hydraulic brake for comparison: ``T_b = K_p * p``, lag + delay (SPEC §3)."""
+
+    torque_gain: float = _f("N m/Pa", gt=0.0)  # K_p [N m/Pa]
+    p_max: float = _f("Pa", gt=0.0)  # maximum line pressure [Pa]
+    lag: float = _f("s", gt=0.0)  # first-order pressure lag tau [s]
+    delay: float = _f("s", ge=0.0)  # transport delay [s]
+
+
+@dataclass(frozen=True)
+class WheelBrake:
+    """Both brake models of one wheel; the design's ``brake`` chooses the active one."""
+
+    mr: MRBrake = field(metadata={"unit": "-"})
+    hydraulic: HydraulicBrake = field(metadata={"unit": "-"})
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete, validated design (load it with :func:`mrabs_ctrl.load_design`)."""
+
+    name: str = field(metadata={"unit": "-"})
+    source: str = field(metadata={"unit": "-"})  # file it was read from
+    vehicle: Vehicle = field(metadata={"unit": "-"})
+    resistances: Resistances = field(metadata={"unit": "-"})
+    brakes: tuple[WheelBrake, ...] = field(metadata={"unit": "-"})  # one per wheel
+    brake: str = field(metadata={"choices": ("mr", "hydraulic")})  # active brake model
+    default_road: str = field(metadata={"unit": "-"})  # a road preset name

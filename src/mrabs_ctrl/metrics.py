@@ -1,0 +1,229 @@
+"""What "good braking" means, as numbers (SPEC §6).
+
+:func:`compute_metrics` turns the recorded series of one stop into a flat dict of scalars
+(worst wheel for peaks and errors, sums for energies) plus ``per_wheel`` entries;
+:func:`ideal_stop` is the physical ideal every efficiency is measured against.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from . import _simcore as core
+from .brake import BP_RC
+from .design.params import G
+from .vehicle.core import VP_AERO, VP_COS, VP_F0, VP_FS, VP_M, VP_SIN, WP_J, WP_R
+from .vehicle.plant import rear_lift_deceleration
+
+if TYPE_CHECKING:
+    from .design.params import Design
+    from .simulate import Scenario
+    from .vehicle.plant import PlantParams
+
+__all__ = ["LOCK_SLIP", "SLIP_BAND", "IdealStop", "compute_metrics", "ideal_stop"]
+
+LOCK_SLIP = 0.9
+"""Slip above which a wheel counts as locked [-] (SPEC §6)."""
+SLIP_BAND = 0.02
+"""Half-width of the slip-tracking band [-]."""
+BAND_HIGH = 45.0 / 3.6
+"""Upper speed of the adhesion-utilisation band, 45 km/h [m/s]."""
+BAND_LOW = 15.0 / 3.6
+"""Lower speed of the adhesion-utilisation band, 15 km/h [m/s]."""
+_IDEAL_STEPS = 4000
+
+
+@dataclass(frozen=True)
+class IdealStop:
+    """The ideal stop of SPEC §6.
+
+    Attributes
+    ----------
+    distance : float
+        [m], from the initial speed to ``v_stop``.
+    time : float
+        [s].
+    band_time : float
+        Time spent between 45 and 15 km/h [s] (0 if the stop starts below 45 km/h).
+    """
+
+    distance: float
+    time: float
+    band_time: float
+
+
+def ideal_stop(plant: PlantParams, scenario: Scenario, design: Design) -> IdealStop:
+    """Ideal stop: every wheel at peak friction all the way, deceleration capped by rear lift.
+
+    ``d(v) = min(mu* g cos(theta) + F_res(v)/m + g sin(theta), g cos(theta) a/h)``, with the
+    same resistances and road changes as the simulation. Because each tyre force is at most
+    ``mu* Fz``, a simulated stop can only be longer (efficiency <= 1) unless the rear wheel
+    lifts, where the quasi-static model leaves its range of validity (reported).
+    """
+    vp = plant.vp
+    roads = scenario.roads
+    n_p = max(r.params.size for r in roads)
+    seg_p = np.zeros((len(roads), n_p))
+    for k, r in enumerate(roads):
+        seg_p[k, : r.params.size] = r.params
+    seg_model = np.array([r.model for r in roads], dtype=np.int64)
+    seg_peak = np.array([r.peak_mu for r in roads])
+    seg_at = np.array((0.0, *scenario.change_at))
+    from .simulate import CHANGE_MODES
+
+    mode = CHANGE_MODES[scenario.change_by] if scenario.change_at else 0
+    lift = rear_lift_deceleration(design)
+    s, t, tb = core.ideal_stop(
+        scenario.speed,
+        scenario.v_stop,
+        G * vp[VP_COS],
+        G * vp[VP_SIN],
+        lift if math.isfinite(lift) else 1e12,
+        vp[VP_M],
+        vp[VP_F0],
+        vp[VP_FS],
+        vp[VP_AERO],
+        seg_model,
+        seg_p,
+        seg_at,
+        mode,
+        seg_peak,
+        _IDEAL_STEPS,
+    )
+    return IdealStop(float(s), float(t), float(tb))
+
+
+def _crossing_time(t: np.ndarray, v: np.ndarray, level: float) -> float:
+    """First time the (falling) speed crosses ``level``, linearly interpolated [s]."""
+    below = np.nonzero(v <= level)[0]
+    if below.size == 0:
+        return math.nan
+    k = int(below[0])
+    if k == 0:
+        return float(t[0])
+    v0, v1 = v[k - 1], v[k]
+    return float(t[k - 1] + (t[k] - t[k - 1]) * (v0 - level) / (v0 - v1))
+
+
+def _rising_edges(flag: np.ndarray) -> int:
+    f = flag.astype(np.int8)
+    return int(np.count_nonzero(np.diff(f) == 1) + (1 if f.size and f[0] else 0))
+
+
+def compute_metrics(
+    res: dict[str, np.ndarray],
+    *,
+    final_state: np.ndarray,
+    t_end: float,
+    stopped: bool,
+    plant: PlantParams,
+    scenario: Scenario,
+    design: Design,
+) -> dict[str, Any]:
+    """Metrics of one stop.
+
+    Returns
+    -------
+    dict
+        ``stopping_distance`` [m], ``stopping_time`` [s], ``ideal_distance`` [m],
+        ``efficiency`` [-] (ideal / actual), ``adhesion_utilisation`` [-] (epsilon =
+        z_AL / k_M over 45→15 km/h; NaN when the stop starts below 45 km/h),
+        ``slip_rms``, ``slip_iae`` [s], ``time_in_band`` [s], ``peak_slip`` [-] (ABS active),
+        ``lock_time`` [s] (slip > 0.9 while ABS is active), ``lock_events``, ``abs_cycles``,
+        ``peak_current`` [A], ``rms_current`` [A], ``coil_energy`` [J], ``current_tv`` [A]
+        (total variation of the command: chatter), ``rear_lift_time`` [s],
+        ``min_rear_load`` [N] (NaN for the quarter car), ``energy_closure_error`` [-],
+        ``time_to_first_slip_peak`` [s], and ``per_wheel`` → name → the per-wheel subset.
+    """
+    n = plant.n_wheels
+    dt_rec = scenario.sample_time * scenario.record_every
+    t = res["t"]
+    active = res["abs_active"]
+    err = res["slip"] - res["slip_ref"]
+    ideal = ideal_stop(plant, scenario, design)
+    dist = float(final_state[1])
+    # adhesion utilisation: time through 45 -> 15 km/h against the ideal's
+    if scenario.speed > BAND_HIGH and stopped:
+        t_band = _crossing_time(t, res["v"], BAND_LOW) - _crossing_time(t, res["v"], BAND_HIGH)
+        eps = ideal.band_time / t_band if t_band > 0 else math.nan
+    else:
+        eps = math.nan
+    per_wheel: dict[str, dict[str, float]] = {}
+    is_mr = scenario.brake == "mr"
+    for w, name in enumerate(plant.wheel_names):
+        e = err[active, w]
+        lam = res["slip"][:, w]
+        locked = (lam > LOCK_SLIP) & active
+        cur = res["i"][:, w]
+        cmd = res["i_cmd"][:, w]
+        r_c = plant.bp[w, BP_RC]
+        up = (lam[1:] > res["slip_ref"][1:, w]) & (lam[:-1] <= res["slip_ref"][:-1, w])
+        up &= active[1:]
+        ref_w = res["slip_ref"][:, w]
+        hit = np.nonzero(lam >= ref_w)[0]
+        if hit.size:
+            k0 = int(hit[0])
+            after = lam[k0:]
+            dec = np.nonzero(np.diff(after) < 0)[0]
+            t_peak = float(t[k0 + dec[0]]) if dec.size else math.nan
+        else:
+            t_peak = math.nan
+        per_wheel[name] = {
+            "slip_rms": float(np.sqrt(np.mean(e**2))) if e.size else math.nan,
+            "slip_iae": float(np.sum(np.abs(e)) * dt_rec),
+            "time_in_band": float(np.count_nonzero(np.abs(e) <= SLIP_BAND) * dt_rec),
+            "peak_slip": float(np.max(lam[active])) if np.any(active) else math.nan,
+            "lock_time": float(np.count_nonzero(locked) * dt_rec),
+            "lock_events": _rising_edges(locked),
+            "abs_cycles": int(np.count_nonzero(up)),
+            "peak_current": float(np.max(cur)) if is_mr else float(np.max(cmd)),
+            "rms_current": float(np.sqrt(np.mean(cur**2))) if is_mr else math.nan,
+            "coil_energy": float(r_c * np.sum(cur**2) * dt_rec) if is_mr else 0.0,
+            "current_tv": float(np.sum(np.abs(np.diff(cmd)))),
+            "time_to_first_slip_peak": t_peak,
+        }
+
+    def worst(key: str, fn: Any = max) -> float:
+        vals = [pw[key] for pw in per_wheel.values() if not math.isnan(pw[key])]
+        return float(fn(vals)) if vals else math.nan
+
+    # energy closure: kinetic energy lost = brake + tyre + resistance dissipation
+    x0v = scenario.speed
+    m = plant.vp[VP_M]
+    j = plant.wp[:, WP_J]
+    radius = plant.wp[:, WP_R]
+    ke0 = 0.5 * m * x0v**2 + float(np.sum(0.5 * j * (x0v / radius) ** 2))
+    xf = final_state
+    ke1 = 0.5 * m * xf[0] ** 2 + float(np.sum(0.5 * j * xf[2 : 2 + n] ** 2))
+    diss = float(xf[2 + 2 * n] + xf[3 + 2 * n] + xf[4 + 2 * n])
+    closure = abs((ke0 - ke1) - diss) / ke0
+    lift = res["rear_lift"]
+    return {
+        "stopped": bool(stopped),
+        "stopping_distance": dist,
+        "stopping_time": float(t_end),
+        "ideal_distance": ideal.distance,
+        "ideal_time": ideal.time,
+        "efficiency": ideal.distance / dist if dist > 0 else math.nan,
+        "adhesion_utilisation": float(eps),
+        "slip_rms": worst("slip_rms"),
+        "slip_iae": worst("slip_iae"),
+        "time_in_band": worst("time_in_band", min),
+        "peak_slip": worst("peak_slip"),
+        "lock_time": worst("lock_time"),
+        "lock_events": int(worst("lock_events")),
+        "abs_cycles": int(worst("abs_cycles")),
+        "peak_current": worst("peak_current"),
+        "rms_current": worst("rms_current"),
+        "coil_energy": float(sum(pw["coil_energy"] for pw in per_wheel.values())),
+        "current_tv": worst("current_tv"),
+        "time_to_first_slip_peak": worst("time_to_first_slip_peak", min),
+        "rear_lift_time": float(np.count_nonzero(lift) * dt_rec) if n > 1 else 0.0,
+        "min_rear_load": float(np.min(res["rear_load_balance"])) if n > 1 else math.nan,
+        "energy_closure_error": float(closure),
+        "per_wheel": per_wheel,
+    }

@@ -1,0 +1,496 @@
+"""Design files: loading, validation messages, cross-field rules and the shipped numbers."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import pickle
+import re
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from mrabs_ctrl.design import (
+    CarlsonLaw,
+    Design,
+    DesignError,
+    G,
+    check_design,
+    design_from_dict,
+    design_to_dict,
+    load_design,
+    packaged_designs,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+DESIGNS = ROOT / "designs"
+DATA = ROOT / "src" / "mrabs_ctrl" / "data"
+NAMES = ("motorcycle", "quarter_car")
+SRC = "variant.toml"  # source name used for design_from_dict variants
+
+
+def raw(name: str) -> dict[str, Any]:
+    """The parsed TOML of a shipped design (a fresh, mutable copy)."""
+    with open(DESIGNS / f"{name}.toml", "rb") as fh:
+        return tomllib.load(fh)
+
+
+# ---------------------------------------------------------------------- loading
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_load_by_name_and_path_agree(name: str) -> None:
+    by_name = load_design(name)
+    by_suffix = load_design(f"{name}.toml")
+    by_path = load_design(DESIGNS / f"{name}.toml")
+    assert by_name.source == f"packaged:{name}"
+    assert by_path.source == str(DESIGNS / f"{name}.toml")
+    assert by_name == by_suffix
+    assert dataclasses.replace(by_path, source=by_name.source) == by_name
+    assert by_name.name == name
+    assert by_name.vehicle.kind == name
+
+
+def test_default_is_motorcycle() -> None:
+    assert load_design().name == "motorcycle"
+
+
+def test_packaged_names() -> None:
+    assert packaged_designs() == sorted(NAMES)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_packaged_copy_is_byte_identical(name: str) -> None:
+    assert (DATA / f"{name}.toml").read_bytes() == (DESIGNS / f"{name}.toml").read_bytes()
+
+
+def test_design_is_frozen() -> None:
+    design = load_design("motorcycle")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        design.vehicle.mass = 1.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        design.brakes[0].mr.coil.i_max = 1.0  # type: ignore[misc]
+    assert isinstance(design.brakes, tuple)
+    assert isinstance(design.vehicle.wheels, tuple)
+
+
+def test_motorcycle_values_and_types() -> None:
+    d = load_design("motorcycle")
+    v = d.vehicle
+    assert v.wheel_names == ("front", "rear")
+    assert v.mass == 250.0
+    assert v.geometry is not None
+    assert (v.geometry.wheelbase, v.geometry.cg_height) == (1.40, 0.60)
+    front, rear = d.brakes
+    assert isinstance(front.mr.faces, int) and front.mr.faces == 8
+    assert rear.mr.faces == 6
+    assert isinstance(front.mr.yield_stress, CarlsonLaw)
+    assert front.mr.coil.time_constant == pytest.approx(0.02)
+    assert v.wheels[1].engine_inertia == 0.05
+    assert v.wheels[1].effective_inertia == 0.8  # clutch open: engine not seen
+    assert d.brake == "mr" and d.default_road == "asphalt_dry"
+    assert front.hydraulic.torque_gain * front.hydraulic.p_max == pytest.approx(1000.0)
+
+
+def test_quarter_car_values() -> None:
+    d = load_design("quarter_car")
+    assert d.vehicle.wheel_names == ("wheel",)
+    assert d.vehicle.geometry is None
+    assert d.resistances.drag_area == 0.15
+    assert d.brakes[0].mr.faces == 12
+
+
+def test_int_in_toml_becomes_float() -> None:
+    data = raw("motorcycle")
+    data["vehicle"]["mass"] = 250  # TOML integer where a float is expected
+    data["brakes"]["front"]["mr"]["faces"] = 8.0  # integral float where an int is expected
+    d = design_from_dict(data, SRC)
+    assert isinstance(d.vehicle.mass, float)
+    assert isinstance(d.brakes[0].mr.faces, int)
+
+
+def test_power_law_variant() -> None:
+    data = raw("quarter_car")
+    data["brakes"]["wheel"]["mr"]["yield_stress"] = {
+        "law": "power",
+        "k": 1.1,
+        "beta": 0.875,
+        "tau_max": 48e3,
+    }
+    d = design_from_dict(data, SRC)
+    assert type(d.brakes[0].mr.yield_stress).__name__ == "PowerLaw"
+    assert d.brakes[0].mr.yield_stress.beta == 0.875
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_design_to_dict_round_trips(name: str) -> None:
+    d = load_design(name)
+    as_dict = design_to_dict(d)
+    assert as_dict["brakes"][d.vehicle.wheel_names[0]]["mr"]["yield_stress"]["law"] == "carlson"
+    assert design_from_dict(as_dict, d.source) == d
+    assert design_from_dict(copy.deepcopy(as_dict), d.source) == d
+
+
+# ---------------------------------------------------------------------- the files themselves
+
+_NUMBER = re.compile(r"^\s*(\w+)\s*=\s*([-+]?(\d|inf|nan)[\w.+-]*)\s*(#.*)?$")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_number_has_a_unit_comment(name: str) -> None:
+    lines = (DESIGNS / f"{name}.toml").read_text(encoding="utf-8").splitlines()
+    numeric = [m for line in lines if (m := _NUMBER.match(line))]
+    assert len(numeric) >= 25  # the check really saw the numeric fields
+    for m in numeric:
+        comment = m.group(4) or ""
+        assert comment.startswith("#"), f"{name}: {m.group(1)} has no comment"
+        assert re.search(r"\[[^\]]+\]", comment), f"{name}: {m.group(1)} has no [unit]"
+        assert "SPEC" in comment or "estimate" in comment or m.group(2) in ("0.0",), (
+            f"{name}: {m.group(1)} names no source (SPEC) and is not marked as an estimate"
+        )
+
+
+def _carlson_tau_y(phi: float, h_field: float) -> float:
+    """Carlson yield stress [Pa] (SPEC §3)."""
+    return 271.7e3 * phi**1.5239 * math.tanh(6.33e-6 * h_field)
+
+
+def _field_torque(design: Design, k: int) -> float:
+    """``T_H = (2 pi N / 3) tau_y (r_o^3 - r_i^3)`` at ``i_max`` [N m] (SPEC §3)."""
+    mr = design.brakes[k].mr
+    h_field = mr.coil.alpha * mr.coil.turns * mr.coil.i_max
+    tau_y = _carlson_tau_y(mr.yield_stress.phi, h_field)
+    return 2 * math.pi * mr.faces / 3 * tau_y * (mr.r_outer**3 - mr.r_inner**3)
+
+
+MU_PEAK_DRY = 1.170  # Burckhardt dry asphalt peak (SPEC §2)
+
+
+def test_motorcycle_brakes_can_lock_the_wheels() -> None:
+    """The commented derivations: 932 / 507 N m available vs 799 / 445 N m to lock."""
+    d = load_design("motorcycle")
+    geo = d.vehicle.geometry
+    assert geo is not None
+    m, big_l = d.vehicle.mass, geo.wheelbase
+    fzf_1g = m * G * (geo.cg_to_rear + geo.cg_height) / big_l  # front load at d = 1 g
+    fzr_static = m * G * geo.cg_to_front / big_l
+    assert fzf_1g == pytest.approx(2277, abs=1)
+    front_lock = d.vehicle.wheels[0].radius * MU_PEAK_DRY * fzf_1g
+    rear_lock = d.vehicle.wheels[1].radius * MU_PEAK_DRY * fzr_static
+    assert front_lock == pytest.approx(799, abs=1)
+    assert rear_lock == pytest.approx(445, abs=1)
+    assert _field_torque(d, 0) == pytest.approx(932, abs=1)
+    assert _field_torque(d, 1) == pytest.approx(507, abs=1)
+    assert _field_torque(d, 0) > front_lock
+    assert _field_torque(d, 1) > rear_lock
+
+
+def test_quarter_car_brake_can_lock_the_wheel() -> None:
+    d = load_design("quarter_car")
+    lock = d.vehicle.wheels[0].radius * MU_PEAK_DRY * d.vehicle.mass * G
+    assert lock == pytest.approx(1423, abs=1)
+    assert _field_torque(d, 0) == pytest.approx(1858, abs=1)
+    assert _field_torque(d, 0) > lock
+
+
+# ---------------------------------------------------------------------- bad inputs
+
+Edit = Callable[[dict[str, Any]], None]
+
+
+def _set(path: str, value: Any) -> Edit:
+    def edit(data: dict[str, Any]) -> None:
+        *parents, last = path.split(".")
+        node = data
+        for p in parents:
+            node = node[p]
+        node[last] = value
+
+    return edit
+
+
+def _delete(path: str) -> Edit:
+    def edit(data: dict[str, Any]) -> None:
+        *parents, last = path.split(".")
+        node = data
+        for p in parents:
+            node = node[p]
+        del node[last]
+
+    return edit
+
+
+def _rename(path: str, new: str) -> Edit:
+    def edit(data: dict[str, Any]) -> None:
+        *parents, last = path.split(".")
+        node = data
+        for p in parents:
+            node = node[p]
+        node[new] = node.pop(last)
+
+    return edit
+
+
+# (id, design, edit, dotted path expected in the message, further text expected)
+BAD: list[tuple[str, str, Edit, str, str]] = [
+    ("unknown key", "motorcycle", _rename("brakes.front.mr.r_outer", "r_outr"),
+     "brakes.front.mr.r_outr", "did you mean 'r_outer'"),
+    ("unknown top key", "motorcycle", _rename("resistances", "resistance"),
+     "resistance", "did you mean 'resistances'"),
+    ("unknown wheel key", "quarter_car", _rename("wheels.wheel.inertia", "inertai"),
+     "wheels.wheel.inertai", "did you mean 'inertia'"),
+    ("missing key", "motorcycle", _delete("brakes.rear.mr.coil.inductance"),
+     "brakes.rear.mr.coil.inductance", "missing"),
+    ("missing table", "quarter_car", _delete("resistances"), "resistances", "missing"),
+    ("missing brake", "motorcycle", _delete("brakes.rear"), "brakes.rear", "missing"),
+    ("brake for no wheel", "quarter_car", _rename("brakes.wheel", "wheels"),
+     "brakes.wheels", "did you mean 'wheel'"),
+    ("string as number", "motorcycle", _set("vehicle.mass", "heavy"), "vehicle.mass",
+     "must be a number [kg]"),
+    ("bool as number", "motorcycle", _set("wheels.front.inertia", True),
+     "wheels.front.inertia", "true/false is not a number"),
+    ("bool as int", "motorcycle", _set("brakes.front.mr.faces", False),
+     "brakes.front.mr.faces", "whole number"),
+    ("float as int", "motorcycle", _set("brakes.front.mr.coil.turns", 300.5),
+     "brakes.front.mr.coil.turns", "whole number"),
+    ("number as string", "motorcycle", _set("design.default_road", 3), "design.default_road",
+     "string"),
+    ("table as number", "motorcycle", _set("resistances.grade", {"x": 1.0}),
+     "resistances.grade", "must be a number"),
+    ("number as table", "motorcycle", _set("brakes.front.mr.coil", 3.0),
+     "brakes.front.mr.coil", "must be a table"),
+    ("nan", "motorcycle", _set("brakes.front.mr.viscosity", math.nan),
+     "brakes.front.mr.viscosity", "= nan is not allowed: must be a finite number [Pa s]"),
+    ("inf", "quarter_car", _set("wheels.wheel.radius", math.inf), "wheels.wheel.radius",
+     "= inf is not allowed: must be a finite number [m]"),
+    ("negative mass", "motorcycle", _set("vehicle.mass", -1.0), "vehicle.mass",
+     "vehicle.mass = -1.0 kg is not allowed: must be > 0 kg"),
+    ("zero mass", "quarter_car", _set("vehicle.mass", 0.0), "vehicle.mass", "must be > 0 kg"),
+    ("grade out of range", "motorcycle", _set("resistances.grade", 0.6), "resistances.grade",
+     "must be > -0.5 rad and < 0.5 rad"),
+    ("r_i >= r_o", "motorcycle", _set("brakes.front.mr.r_inner", 0.11),
+     "brakes.front.mr.r_inner", "must be < r_outer = 0.11 m"),
+    ("disc bigger than wheel", "quarter_car", _set("brakes.wheel.mr.r_outer", 0.4),
+     "brakes.wheel.mr.r_outer", "fit inside the wheel"),
+    ("gap zero", "motorcycle", _set("brakes.rear.mr.gap", 0.0), "brakes.rear.mr.gap",
+     "must be > 0 m"),
+    ("gap in mm", "motorcycle", _set("brakes.rear.mr.gap", 1.0), "brakes.rear.mr.gap",
+     "must be <= 0.01 m"),
+    ("i_max zero", "quarter_car", _set("brakes.wheel.mr.coil.i_max", 0.0),
+     "brakes.wheel.mr.coil.i_max", "must be > 0 A"),
+    ("v_max too low", "motorcycle", _set("brakes.front.mr.coil.v_max", 10.0),
+     "brakes.front.mr.coil.v_max", "can never reach i_max"),
+    ("voltage drive without loop gain", "motorcycle",
+     lambda d: d["brakes"]["rear"]["mr"]["coil"].update(drive="voltage", loop_gain=0.0),
+     "brakes.rear.mr.coil.loop_gain", "must be > 0 V/A when drive = 'voltage'"),
+    ("unknown drive", "motorcycle", _set("brakes.rear.mr.coil.drive", "pwm"),
+     "brakes.rear.mr.coil.drive", "must be one of 'current', 'voltage'"),
+    ("a + b != wheelbase", "motorcycle", _set("vehicle.geometry.cg_to_rear", 0.8),
+     "vehicle.geometry", "= 1.5 m: must equal wheelbase = 1.4 m"),
+    ("motorcycle without geometry", "motorcycle", _delete("vehicle.geometry"),
+     "vehicle.geometry", "is missing"),
+    ("quarter car with geometry", "quarter_car",
+     _set("vehicle.geometry", {"wheelbase": 1.0, "cg_to_front": 0.5, "cg_to_rear": 0.5,
+                               "cg_height": 0.5}),
+     "vehicle.geometry", "remove the [vehicle.geometry] table"),
+    ("motorcycle wheels swapped", "motorcycle",
+     lambda d: d.update(wheels={"rear": d["wheels"]["rear"], "front": d["wheels"]["front"]}),
+     "wheels", "exactly [wheels.front], [wheels.rear] in that order"),
+    ("unknown vehicle kind", "quarter_car", _set("vehicle.kind", "car"), "vehicle.kind",
+     "must be one of 'motorcycle', 'quarter_car'"),
+    ("unknown road", "motorcycle", _set("design.default_road", "asphalt_dryy"),
+     "design.default_road", "did you mean 'asphalt_dry'"),
+    ("unknown yield law", "motorcycle", _set("brakes.front.mr.yield_stress.law", "bingham"),
+     "brakes.front.mr.yield_stress.law", "must be one of 'power', 'carlson'"),
+    ("missing yield law", "motorcycle", _delete("brakes.front.mr.yield_stress.law"),
+     "brakes.front.mr.yield_stress.law", "missing"),
+    ("power-law key in carlson", "motorcycle", _set("brakes.front.mr.yield_stress.beta", 0.9),
+     "brakes.front.mr.yield_stress.beta", "allowed keys in [brakes.front.mr.yield_stress]"),
+    ("unknown brake choice", "quarter_car", _set("design.brake", "drum"), "design.brake",
+     "must be one of 'mr', 'hydraulic'"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("design", "edit", "field", "text"),
+                         [b[1:] for b in BAD], ids=[b[0] for b in BAD])  # fmt: skip
+def test_bad_dict_is_rejected(design: str, edit: Edit, field: str, text: str) -> None:
+    data = raw(design)
+    edit(data)
+    with pytest.raises(DesignError) as info:
+        design_from_dict(data, SRC)
+    err = info.value
+    msg = str(err)
+    assert isinstance(err, ValueError)
+    assert msg.startswith(f"{SRC}: {field}")
+    assert err.field == field and err.source == SRC
+    assert text in msg
+    assert "\n" not in msg
+
+
+@pytest.mark.parametrize(("design", "edit", "field", "text"),
+                         [b[1:] for b in BAD[::4]], ids=[b[0] for b in BAD[::4]])  # fmt: skip
+def test_bad_file_is_rejected(
+    tmp_path: Path, design: str, edit: Edit, field: str, text: str
+) -> None:
+    """The same errors from a file: the message names the file."""
+    data = raw(design)
+    edit(data)
+    path = tmp_path / "my_design.toml"
+    path.write_text(_to_toml(data), encoding="utf-8")
+    with pytest.raises(DesignError, match=re.escape(f"{path}: {field}")) as info:
+        load_design(path)
+    assert text in str(info.value)
+
+
+def _to_toml(data: dict[str, Any], prefix: str = "") -> str:
+    """A minimal TOML writer for the test variants (tables of scalars)."""
+
+    def scalar(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, float) and not math.isfinite(v):
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        if isinstance(v, str):
+            return f'"{v}"'
+        return repr(v)
+
+    lines = [f"{k} = {scalar(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    out = ([f"[{prefix}]"] if prefix and lines else []) + lines
+    for k, v in data.items():
+        if isinstance(v, dict):
+            out.append(_to_toml(v, f"{prefix}.{k}" if prefix else k))
+    return "\n".join(out) + "\n"
+
+
+def test_toml_writer_round_trips() -> None:
+    data = raw("motorcycle")
+    assert tomllib.loads(_to_toml(data)) == data
+
+
+@pytest.mark.parametrize("literal", ["nan", "inf", "-inf", "+nan"])
+def test_toml_nan_inf_literals_are_rejected(tmp_path: Path, literal: str) -> None:
+    text = (DESIGNS / "motorcycle.toml").read_text(encoding="utf-8")
+    text = text.replace("mass = 250.0", f"mass = {literal}", 1)
+    path = tmp_path / "nan.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(DesignError, match=r"nan\.toml: vehicle\.mass = [-]?(nan|inf) is not"):
+        load_design(path)
+
+
+def test_toml_syntax_error_names_file_line_and_column(tmp_path: Path) -> None:
+    text = (DESIGNS / "quarter_car.toml").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    k = next(i for i, line in enumerate(lines) if line.startswith("mass ="))
+    lines[k] = "mass = 400.0 kg"
+    path = tmp_path / "broken.toml"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    with pytest.raises(DesignError) as info:
+        load_design(path)
+    msg = str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert str(path) in msg and "invalid TOML" in msg
+    assert f"line {k + 1}" in msg and "column" in msg
+
+
+@pytest.mark.parametrize("arg", ["no_such_design", "nowhere/motorcycle.toml", "quarter"])
+def test_unknown_name_or_path_lists_packaged(arg: str) -> None:
+    with pytest.raises(DesignError) as info:
+        load_design(arg)
+    msg = str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert msg.startswith(f"{arg}:")
+    assert "motorcycle, quarter_car" in msg
+
+
+def test_directory_is_not_a_design(tmp_path: Path) -> None:
+    with pytest.raises(DesignError, match="no such design file or packaged design"):
+        load_design(tmp_path)
+
+
+def test_not_a_table() -> None:
+    with pytest.raises(DesignError, match=r"^x\.toml: a design must be a table"):
+        design_from_dict([1, 2], "x.toml")  # type: ignore[arg-type]
+
+
+def test_error_pickles() -> None:
+    err = DesignError("a.toml", "vehicle.mass", "is missing")
+    back = pickle.loads(pickle.dumps(err))
+    assert str(back) == str(err) == "a.toml: vehicle.mass is missing"
+    assert back.field == "vehicle.mass"
+
+
+# ---------------------------------------------------------------------- check_design
+
+
+def _replace_mr(design: Design, k: int, **changes: Any) -> Design:
+    brakes = list(design.brakes)
+    brakes[k] = dataclasses.replace(brakes[k], mr=dataclasses.replace(brakes[k].mr, **changes))
+    return dataclasses.replace(design, brakes=tuple(brakes))
+
+
+def _replace_coil(design: Design, k: int, **changes: Any) -> Design:
+    coil = dataclasses.replace(design.brakes[k].mr.coil, **changes)
+    return _replace_mr(design, k, coil=coil)
+
+
+def test_check_design_returns_the_design() -> None:
+    d = load_design("motorcycle")
+    assert check_design(d) is d
+
+
+MOTO = "packaged:motorcycle"
+REPLACED: list[tuple[str, Callable[[Design], Design], str, str]] = [
+    ("r_i >= r_o", lambda d: _replace_mr(d, 1, r_inner=0.2), "brakes.rear.mr.r_inner",
+     "must be < r_outer"),
+    ("gap too big", lambda d: _replace_mr(d, 0, gap=0.02), "brakes.front.mr.gap", "<= 0.01 m"),
+    ("field bound", lambda d: _replace_mr(d, 0, faces=0), "brakes.front.mr.faces", "> 0"),
+    ("field type", lambda d: _replace_mr(d, 0, viscosity="thick"),
+     "brakes.front.mr.viscosity", "must be a number [Pa s]"),
+    ("v_max", lambda d: _replace_coil(d, 0, i_max=20.0), "brakes.front.mr.coil.v_max",
+     "resistance * i_max = 40 V"),
+    ("loop gain", lambda d: _replace_coil(d, 1, drive="voltage", loop_gain=0.0),
+     "brakes.rear.mr.coil.loop_gain", "drive = 'voltage'"),
+    ("a + b", lambda d: dataclasses.replace(
+        d, vehicle=dataclasses.replace(
+            d.vehicle, geometry=dataclasses.replace(d.vehicle.geometry, wheelbase=1.5))),
+     "vehicle.geometry", "must equal wheelbase = 1.5 m"),
+    ("no geometry", lambda d: dataclasses.replace(
+        d, vehicle=dataclasses.replace(d.vehicle, geometry=None)),
+     "vehicle.geometry", "is missing"),
+    ("brake count", lambda d: dataclasses.replace(d, brakes=d.brakes[:1]), "brakes",
+     "does not match the wheels front, rear"),
+    ("road", lambda d: dataclasses.replace(d, default_road="moon_dust"),
+     "design.default_road", "must be a road preset"),
+    ("brake choice", lambda d: dataclasses.replace(d, brake="MR"), "design.brake",
+     "must be one of 'mr', 'hydraulic'"),
+    ("wrong law type", lambda d: _replace_mr(d, 0, yield_stress=0.32),
+     "brakes.front.mr.yield_stress", "must be one of PowerLaw, CarlsonLaw"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("change", "field", "text"),
+                         [r[1:] for r in REPLACED], ids=[r[0] for r in REPLACED])  # fmt: skip
+def test_check_design_after_replace(
+    change: Callable[[Design], Design], field: str, text: str
+) -> None:
+    bad = change(load_design("motorcycle"))
+    with pytest.raises(DesignError) as info:
+        check_design(bad)
+    msg = str(info.value)
+    assert msg.startswith(f"{MOTO}: {field}")
+    assert text in msg
+
+
+def test_check_design_accepts_valid_voltage_drive() -> None:
+    d = _replace_coil(load_design("motorcycle"), 0, drive="voltage")
+    assert check_design(d).brakes[0].mr.coil.drive == "voltage"
+
+
+@pytest.mark.parametrize("road", ["asphalt_dry", "ice", "matlab_abs_table", "cobblestone_wet"])
+def test_every_road_preset_is_accepted(road: str) -> None:
+    d = dataclasses.replace(load_design("quarter_car"), default_road=road)
+    assert check_design(d).default_road == road
