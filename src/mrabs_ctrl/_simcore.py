@@ -59,6 +59,8 @@ O_TEETH = 6  # encoder teeth per revolution (0: ideal wheel-speed sensor)
 O_NOISE = 7  # 1.0: add noise[k, w] to the measured wheel speed
 O_REC = 8  # record every O_REC control samples
 O_SEGMODE = 9  # road switching: 0 none, 1 position [m], 2 time [s], 3 speed falling below [m/s]
+O_REFSTEP_T = 10  # time of a step in the slip reference [s] (inf: none)
+O_REFSTEP = 11  # size of that step [-]
 N_OPTS = 12
 
 # --- recorded channels ---------------------------------------------------------------------------
@@ -251,7 +253,9 @@ def run_stop(
                 meas[M_RADIUS] = radius
                 meas[M_SLIP] = slip_kernel(v_sig, om, radius, v_eps)
                 meas[M_WDECEL] = -(om - om_meas_prev[w]) * radius / t_ctrl if k > 0 else 0.0
-                meas[M_SLIP_REF] = seg_ref[seg, w]
+                meas[M_SLIP_REF] = seg_ref[seg, w] + (
+                    opts[O_REFSTEP] if t >= opts[O_REFSTEP_T] else 0.0
+                )
                 meas[M_DEMAND] = dem
                 meas[M_UMAX] = bp[w, BP_IMAX]
                 meas[M_CURRENT] = x[2 + n + w]

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _simcore as core
+from .brake import pressure_command
 from .controllers.protocol import Controller
 from .design.load import DesignError
 from .design.params import Design, G
@@ -95,6 +96,13 @@ class Scenario:
         ``False`` removes rolling resistance, aero drag and grade.
     v_eps : float
         Slip denominator floor [m/s].
+    initial_slip : float
+        Slip of every wheel at the start [-] (0: free rolling, 1: locked).
+    initial_current : float
+        Actuator state at the start as a fraction of full braking [-] (coil current
+        ``fraction * I_max``; hydraulic pressure of the same static torque).
+    slip_ref_step : (float, float) or None
+        ``(time [s], size [-])``: a step added to the slip reference from that time on.
     """
 
     speed: float
@@ -117,6 +125,9 @@ class Scenario:
     record_every: int
     resistances: bool
     v_eps: float
+    initial_slip: float
+    initial_current: float
+    slip_ref_step: tuple[float, float] | None
 
     def slip_references(self, n_wheels: int) -> np.ndarray:
         """Slip reference per road segment and wheel, shape (n_roads, n_wheels)."""
@@ -165,6 +176,9 @@ def make_scenario(
     record_every: int = 1,
     resistances: bool = True,
     v_eps: float = DEFAULT_V_EPS,
+    initial_slip: float = 0.0,
+    initial_current: float = 0.0,
+    slip_ref_step: tuple[float, float] | None = None,
 ) -> Scenario:
     """Validate a scenario; every problem raises :class:`~mrabs_ctrl.DesignError` up front.
 
@@ -230,6 +244,20 @@ def make_scenario(
     if rec < 1 or rec != record_every:
         raise _bad("record_every", record_every, "give a whole number >= 1")
     v_eps = _finite("v_eps", v_eps, lo=0.0)
+    lam0 = _finite("initial_slip", initial_slip, lo=0.0, lo_open=False)
+    if lam0 > 1.0:
+        raise _bad("initial_slip", lam0, "must be in [0, 1]")
+    i0 = _finite("initial_current", initial_current, lo=0.0, lo_open=False)
+    if i0 > 1.0:
+        raise _bad("initial_current", i0, "is a fraction of full braking: must be in [0, 1]")
+    step: tuple[float, float] | None = None
+    if slip_ref_step is not None:
+        if not (isinstance(slip_ref_step, Sequence) and len(slip_ref_step) == 2):
+            raise _bad("slip_ref_step", slip_ref_step, "give (time [s], size [-])")
+        step = (
+            _finite("slip_ref_step time", slip_ref_step[0], lo=0.0, lo_open=False),
+            _finite("slip_ref_step size", slip_ref_step[1]),
+        )
     if t_max is None:
         mu_min = min(min(r.locked_mu, r.peak_mu) for r in roads)
         if mu_min <= 0:
@@ -258,6 +286,9 @@ def make_scenario(
         record_every=rec,
         resistances=bool(resistances),
         v_eps=v_eps,
+        initial_slip=lam0,
+        initial_current=i0,
+        slip_ref_step=step,
     )
 
 
@@ -376,7 +407,10 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
     demand = np.array([scen.demand * wb.mr.coil.i_max for wb in design.brakes])
     x0 = np.zeros(state_size(n))
     x0[0] = scen.speed
-    x0[2 : 2 + n] = scen.speed / plant.wp[:, 0]
+    x0[2 : 2 + n] = (1.0 - scen.initial_slip) * scen.speed / plant.wp[:, 0]
+    for w, wb in enumerate(design.brakes):
+        i0 = scen.initial_current * wb.mr.coil.i_max
+        x0[2 + n + w] = i0 if scen.brake == "mr" else pressure_command(plant.bp, w, i0)
     n_sub = int(round(scen.sample_time / scen.plant_step))
     opts = np.zeros(core.N_OPTS)
     opts[core.O_DT] = scen.plant_step
@@ -388,6 +422,8 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
     opts[core.O_TEETH] = scen.encoder_teeth
     opts[core.O_REC] = scen.record_every
     opts[core.O_SEGMODE] = CHANGE_MODES[scen.change_by] if scen.change_at else 0
+    opts[core.O_REFSTEP_T] = math.inf if scen.slip_ref_step is None else scen.slip_ref_step[0]
+    opts[core.O_REFSTEP] = 0.0 if scen.slip_ref_step is None else scen.slip_ref_step[1]
     n_samples = int(scen.t_max / scen.sample_time) + 2
     if scen.wheel_speed_noise > 0:
         opts[core.O_NOISE] = 1.0
@@ -462,7 +498,10 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
         omega=wheel(core.R_OMEGA),
         omega_meas=wheel(core.R_OMEGA_MEAS),
         slip=wheel(core.R_SLIP),
-        slip_ref=p.seg_ref[seg],
+        slip_ref=p.seg_ref[seg]
+        + np.where(r[:, core.R_T] >= p.opts[core.O_REFSTEP_T], p.opts[core.O_REFSTEP], 0.0)[
+            :, None
+        ],
         i_cmd=wheel(core.R_CMD),
         i=wheel(core.R_ACT),
         T_b=wheel(core.R_TB),

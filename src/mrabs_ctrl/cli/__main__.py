@@ -1,0 +1,7 @@
+"""``python -m mrabs_ctrl.cli``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
