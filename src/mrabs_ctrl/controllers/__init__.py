@@ -6,6 +6,7 @@ builds one by name for a design; :func:`register_controller` adds a user's facto
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Any
 
@@ -23,11 +24,35 @@ __all__ = [
 ]
 
 Factory = Callable[..., Controller]
+
+
+def _lazy(module: str, func: str) -> Factory:
+    """A factory that imports ``module`` on first use (keeps ``import mrabs_ctrl`` light)."""
+
+    def factory(design: Design, **options: Any) -> Controller:
+        mod = importlib.import_module(f"{__name__}.{module}")
+        return getattr(mod, func)(design, **options)
+
+    factory.__name__ = func
+    factory.__doc__ = f"Build with :func:`mrabs_ctrl.controllers.{module}.{func}`."
+    return factory
+
+
 CONTROLLERS: dict[str, Factory] = {
     "none": no_abs_controller,
     "constant": constant_controller,
+    "pid": _lazy("pid", "pid_controller"),
+    "smc": _lazy("smc", "smc_controller"),
+    "fuzzy": _lazy("fuzzy_design", "fuzzy_slip_controller"),
+    "bang_bang": _lazy("baselines", "bang_bang_controller"),
+    "rule_based": _lazy("baselines", "rule_based_controller"),
 }
-"""Controller factories by name: ``factory(design, **options) -> Controller``."""
+"""Controller factories by name: ``factory(design, *, road=None, **options) -> Controller``.
+
+``road`` is the design road (the slip controllers of this toolbox are designed on the
+linear model at the known road's operating point); factories that do not use it accept and
+ignore it.
+"""
 
 
 def register_controller(name: str, factory: Factory) -> None:

@@ -27,13 +27,15 @@ def _constant_kernel(g, s, m):
     return g[0]
 
 
-def no_abs_controller(design: Design) -> Controller:
+def no_abs_controller(design: Design, road: object = None) -> Controller:
     """No ABS: the command equals the driver's demand at every sample."""
     n = design.vehicle.n_wheels
     return Controller("none", np.zeros((n, 1)), np.zeros((n, 1)), _none_kernel, {})
 
 
-def constant_controller(design: Design, current: float | None = None) -> Controller:
+def constant_controller(
+    design: Design, current: float | None = None, road: object = None
+) -> Controller:
     """A fixed coil-current command.
 
     Parameters
@@ -42,6 +44,8 @@ def constant_controller(design: Design, current: float | None = None) -> Control
         The design (sets the number of wheels and ``I_max``).
     current : float, optional
         Command [A] for every wheel, in ``[0, I_max]`` (default: half of each wheel's I_max).
+    road : object
+        Ignored (registry signature).
     """
     rows = []
     for wb in design.brakes:
