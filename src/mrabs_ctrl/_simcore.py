@@ -13,6 +13,7 @@ import math
 import numba as nb
 import numpy as np
 from numba import types
+from numba.extending import intrinsic
 
 from .brake import BP_HDELAY, BP_IMAX, BP_TYPE, HYDRAULIC, pressure_command
 from .controllers.protocol import (
@@ -89,20 +90,29 @@ ST_NONFINITE = 2
 _FT = types.FunctionType(KERNEL_SIGNATURE)
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _rk4(x, u, vp, wp, bp, model, rp, dt, k1, k2, k3, k4, xt, aux):
-    plant_rhs(x, u, vp, wp, bp, model, rp, k1, aux)
-    for j in range(x.size):
-        xt[j] = x[j] + 0.5 * dt * k1[j]
-    plant_rhs(xt, u, vp, wp, bp, model, rp, k2, aux)
-    for j in range(x.size):
-        xt[j] = x[j] + 0.5 * dt * k2[j]
-    plant_rhs(xt, u, vp, wp, bp, model, rp, k3, aux)
-    for j in range(x.size):
-        xt[j] = x[j] + dt * k3[j]
-    plant_rhs(xt, u, vp, wp, bp, model, rp, k4, aux)
-    for j in range(x.size):
-        x[j] += dt * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
+@intrinsic
+def _data_ptr(typingctx, arr):  # type: ignore[no-untyped-def]
+    """Data pointer of an array (for :func:`_borrow`)."""
+    sig = types.CPointer(arr.dtype)(arr)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        ary = context.make_array(signature.args[0])(context, builder, value=args[0])
+        return ary.data
+
+    return sig, codegen
+
+
+@nb.njit(cache=True)
+def _borrow(a):
+    """A view of ``a`` that carries no reference count.
+
+    numba increments and decrements an array's reference count (atomically) around every
+    call that takes it; in the plant step, called ~10^5 times per stop with eight array
+    arguments, that was more than half the run time. Views built with ``carray`` on the
+    data pointer have no meminfo, so those operations become no-ops. Only valid while
+    ``a`` is alive, i.e. inside :func:`run_stop`.
+    """
+    return nb.carray(_data_ptr(a), a.shape)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -177,14 +187,24 @@ def run_stop(
     n_seg = seg_model.size
     v_eps = vp[VP_VEPS]
 
-    k1 = np.empty(ns)
-    k2 = np.empty(ns)
-    k3 = np.empty(ns)
-    k4 = np.empty(ns)
-    xt = np.empty(ns)
-    aux = np.zeros((n, N_AUX_PER_WHEEL))
-    u = np.zeros(n)
-    cmd = np.zeros(n)
+    k1_ = np.empty(ns)  # stage derivative
+    k4_ = np.zeros(ns)  # RK4 increment accumulator
+    xt_ = np.empty(ns)
+    aux_ = np.zeros((n, N_AUX_PER_WHEEL))
+    u_ = np.zeros(n)
+    cmd_ = np.zeros(n)
+    # reference-count-free views for the hot loop (see _borrow)
+    k1 = _borrow(k1_)
+    k4 = _borrow(k4_)
+    xt = _borrow(xt_)
+    aux = _borrow(aux_)
+    u = _borrow(u_)
+    cmd = _borrow(cmd_)
+    x = _borrow(x)
+    vp = _borrow(vp)
+    wp = _borrow(wp)
+    bp = _borrow(bp)
+    seg_p = _borrow(seg_p)
     meas = np.zeros(N_MEAS)
     om_meas_prev = np.zeros(n)
     # hydraulic transport delay line (plant-step resolution)
@@ -300,7 +320,7 @@ def run_stop(
         if x[0] < v_stop:
             status = ST_STOPPED
             break
-        if t >= t_max:
+        if t >= t_max - 0.5 * dt:
             status = ST_TIMEOUT
             break
         # ---------------- actuator inputs (hydraulic: map + delay) -----------------------------
@@ -318,13 +338,29 @@ def run_stop(
                 u[w] = cmd[w]
         # ---------------- plant step -----------------------------------------------------------
         om0 = x[2 : 2 + n].copy() if teeth > 0.0 else om_meas_prev
-        _rk4(x, u, vp, wp, bp, model, rp, dt, k1, k2, k3, k4, xt, aux)
+        # classical RK4, written as a stage loop so the plant is inlined at one call site
+        # (one inlined copy keeps compile time short and lets LLVM drop refcounting)
+        for st in range(4):
+            if st == 0:
+                for j in range(ns):
+                    xt[j] = x[j]
+            else:
+                c = dt if st == 3 else 0.5 * dt
+                for j in range(ns):
+                    xt[j] = x[j] + c * k1[j]
+            plant_rhs(xt, u, vp, wp, bp, model, rp, k1, aux)
+            wgt = dt / 6.0 if (st == 0 or st == 3) else dt / 3.0
+            for j in range(ns):
+                k4[j] += wgt * k1[j]
+        for j in range(ns):
+            x[j] += k4[j]
+            k4[j] = 0.0
         for w in range(n):
             # the brake holds a stopped wheel: it can never turn it backwards
             if x[2 + w] < 0.0:
                 x[2 + w] = 0.0
-        t += dt
         step += 1
+        t = step * dt  # no accumulated round-off: sample instants stay exact
         for j in range(ns):
             if not math.isfinite(x[j]):
                 bad = j
@@ -342,7 +378,9 @@ def run_stop(
                     edge_prev[w] = edge_last[w]
                     edge_last[w] = te
                 angle[w] = a1
-    return n_rec, status, bad, t
+    # keep the owners of the borrowed views alive to the end (numba frees after last use)
+    keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size
+    return n_rec, status, bad, t + 0.0 * keep
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -69,7 +69,7 @@ def _mu_other(model: int, p: np.ndarray, lam: float) -> float:
     return y0 + (y1 - y0) * (lam - x0) / (x1 - x0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def mu_kernel(model: int, p: np.ndarray, lam: float, v: float) -> float:
     """Friction coefficient ``mu(lam, v)`` [-], odd in slip.
 
@@ -94,7 +94,7 @@ def mu_kernel(model: int, p: np.ndarray, lam: float, v: float) -> float:
     return mu if lam >= 0.0 else -mu
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def mu_slope_kernel(model: int, p: np.ndarray, lam: float, v: float) -> float:
     """Slope ``d mu / d lam`` [-] (analytic for Burckhardt and the Magic Formula).
 
@@ -197,7 +197,9 @@ class Road:
     def _peak(self) -> tuple[float, float]:
         if self.model == BURCKHARDT:
             c1, c2, c3 = self.params[:3]
-            lam = math.log(c1 * c2 / c3) / c2 if c3 > 0 and c1 * c2 > c3 else 1.0
+            # c3 = 0: friction rises all the way (ice); else the closed form (c1 c2 > c3 is
+            # enforced by burckhardt())
+            lam = math.log(c1 * c2 / c3) / c2 if c3 > 0 else 1.0
             lam = min(max(lam, 0.0), 1.0)
         else:
             grid = np.linspace(0.0, 1.0, _PEAK_GRID)
@@ -224,6 +226,11 @@ def burckhardt(
         raise ValueError(
             f"road {name!r}: Burckhardt needs c1 > 0, c2 > 0, c3 >= 0, c4 >= 0, "
             f"got {c1}, {c2}, {c3}, {c4}"
+        )
+    if c3 > 0 and c1 * c2 <= c3:
+        raise ValueError(
+            f"road {name!r}: Burckhardt needs c1 c2 > c3 (initial slope > 0), "
+            f"got c1 c2 = {c1 * c2} <= c3 = {c3}: the friction would never be positive"
         )
     return Road(name, BURCKHARDT, np.array([c1, c2, c3, c4]), source)
 

@@ -14,11 +14,14 @@ states (coil current [A] or line pressure [Pa]), and three energy integrals [J]:
 dissipation ``∫ T_b omega``, tyre slip dissipation ``∫ Fx (v - omega R)`` and resistance work
 ``∫ (F_res + m g sin(theta)) v``. Kinetic energy lost equals their sum (energy closure).
 
-Motorcycle loads, with deceleration ``d = -dv/dt``::
+Motorcycle loads, with deceleration ``d = -dv/dt``: the ground forces
+``Y = Fxf + Fxr + F_res = m (d - g sin(theta))`` pitch the body (gravity acts at the CG and
+does not), so::
 
-    Fzf = m g cos(theta) b / L + m d h / L,    Fzr = m g cos(theta) a / L - m d h / L
+    Fzf = m g cos(theta) b / L + Y h / L,    Fzr = m g cos(theta) a / L - Y h / L
 
-and ``m d = mu_f Fzf + mu_r Fzr + F_res + m g sin(theta)`` is linear in ``d``. When the
+(on level ground ``Y = m d``: SPEC §4), and ``Y = mu_f Fzf + mu_r Fzr + F_res`` is linear in
+``Y``. When the
 solution gives ``Fzr < 0`` the rear wheel has lifted: the model flags it, takes ``Fzr = 0``
 and ``Fzf = m g cos(theta)`` and carries on (the flag is reported, never hidden).
 """
@@ -101,7 +104,7 @@ def slip_kernel(v: float, omega: float, radius: float, v_eps: float) -> float:
     return (v - omega * radius) / max(v, v_eps)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def resistance_force(vp: np.ndarray, v: float) -> float:
     """Rolling + aerodynamic resistance [N] (not the grade), Wong's ``f_r(V)``."""
     vk = max(v, 0.0) * KMH_PER_MS / 100.0
@@ -135,7 +138,7 @@ def wheel_accel(
     return (drive - t_yield) / inertia, t_yield
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def plant_rhs(
     x: np.ndarray,
     u: np.ndarray,
@@ -190,12 +193,15 @@ def plant_rhs(
         mu_r = mu_kernel(road_model, road_p, lam_r, v)
         aux[1, AUX_SLIP] = lam_r
         aux[1, AUX_MU] = mu_r
-        # m d = mu_f Fzf(d) + mu_r Fzr(d) + F_ext, linear in d
+        # ground forces Y = Fxf + Fxr + F_res pitch the body: Fzr = m g cos a/L - Y h/L,
+        # and Y = mu_f Fzf + mu_r Fzr + F_res is linear in Y (gravity acts at the CG)
         h_l = vp[VP_H] / vp[VP_L]
-        d = (gc * (mu_f * vp[VP_B] + mu_r * vp[VP_A]) / vp[VP_L] + f_ext / m) / (
+        f_grade = m * vp[VP_G] * vp[VP_SIN]
+        y = (m * gc * (mu_f * vp[VP_B] + mu_r * vp[VP_A]) / vp[VP_L] + f_ext - f_grade) / (
             1.0 - (mu_f - mu_r) * h_l
         )
-        fzr = m * (gc * vp[VP_A] / vp[VP_L] - d * h_l)
+        d = (y + f_grade) / m
+        fzr = m * gc * vp[VP_A] / vp[VP_L] - y * h_l
         aux[0, AUX_FZRAW] = fzr
         aux[1, AUX_FZRAW] = fzr
         lift = 0.0

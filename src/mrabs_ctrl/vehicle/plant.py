@@ -215,7 +215,9 @@ def loads(design: Design, deceleration: float) -> Loads:
         raise ValueError(f"{design.source}: load transfer needs a motorcycle (vehicle.geometry)")
     geo = veh.geometry
     w = veh.mass * G * math.cos(design.resistances.grade)
-    dt = veh.mass * deceleration * geo.cg_height / geo.wheelbase
+    # the ground forces m (d - g sin(theta)) pitch the body; gravity acts at the CG
+    grade = design.resistances.grade
+    dt = veh.mass * (deceleration - G * math.sin(grade)) * geo.cg_height / geo.wheelbase
     front = w * geo.cg_to_rear / geo.wheelbase + dt
     rear = w * geo.cg_to_front / geo.wheelbase - dt
     return Loads(front, rear, rear <= 0.0)
@@ -230,11 +232,15 @@ def static_loads(design: Design) -> np.ndarray:
 
 
 def rear_lift_deceleration(design: Design) -> float:
-    """Deceleration at which the rear wheel lifts, ``g a / h`` [m/s^2] (inf: quarter car)."""
+    """Deceleration at which the rear wheel lifts [m/s^2] (inf: quarter car).
+
+    ``g (cos(theta) a / h + sin(theta))``: ``g a / h`` on level ground (SPEC §4).
+    """
     geo = design.vehicle.geometry
     if geo is None or geo.cg_height == 0.0:
         return math.inf
-    return G * math.cos(design.resistances.grade) * geo.cg_to_front / geo.cg_height
+    th = design.resistances.grade
+    return G * (math.cos(th) * geo.cg_to_front / geo.cg_height + math.sin(th))
 
 
 # re-exported for the simulator's bookkeeping

@@ -1,0 +1,281 @@
+"""``mrabs info`` and ``mrabs torque-curve``: what a design is and what its brakes can do.
+
+``mrabs info [DESIGN] [--road NAME] [--json]`` prints masses, static wheel loads, the friction
+peak of every road preset, each wheel's maximum brake torque against the torque that locks it
+at peak friction (the lock margin, SPEC §3) and the rear-lift deceleration (SPEC §4).
+
+``mrabs torque-curve [DESIGN] [--wheel NAME] [--omega RAD_S] [--points N] [--json]
+[--plot FILE.png]`` prints (and plots) the MR brake torque, field and viscous parts, against
+coil current from 0 to ``I_max`` (:func:`mrabs_ctrl.brake.torque_curve`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from ..brake import mr_field_torque_kernel, pack_brake, pressure_command, torque_curve
+from ..design import Design, G
+from ..tyre import ROADS, get_road
+from ..vehicle import loads, rear_lift_deceleration, static_loads
+from ._common import add_design_argument, dump_json, load_design_arg, save_figure
+
+__all__ = ["design_summary", "register", "torque_curve_table"]
+
+LOCK_ROAD = "asphalt_dry"
+"""Default surface of the lock-torque check: SPEC §3 asks that the front brake can lock the
+front wheel on dry asphalt."""
+
+
+def _max_brake_torque(design: Design, w: int) -> float:
+    """Largest brake (yield) torque of wheel ``w``'s active brake at full command [N m].
+
+    MR: the field torque at ``I_max``. Hydraulic: ``K_p`` times the pressure commanded at
+    ``I_max`` (:func:`mrabs_ctrl.brake.pressure_command`, capped at ``p_max``).
+    """
+    wb = design.brakes[w]
+    bp = pack_brake(wb, "mr")[None, :]
+    i_max = wb.mr.coil.i_max
+    if design.brake == "mr":
+        return float(mr_field_torque_kernel(bp, 0, i_max))
+    return wb.hydraulic.torque_gain * float(pressure_command(bp, 0, i_max))
+
+
+def design_summary(design: Design, road: str = LOCK_ROAD) -> dict[str, Any]:
+    """Everything ``mrabs info`` shows, as a JSON-ready dict (SI units).
+
+    The lock torque ``R mu* Fz`` of each wheel is taken on ``road`` at the largest load the
+    wheel carries while braking there: the quarter car at ``m g``; the motorcycle front wheel
+    at the lift-limited deceleration ``d = g min(mu*, a / h)`` (SPEC §6's ideal stop), the rear
+    wheel at its static load (braking only unloads it).
+
+    Parameters
+    ----------
+    design : Design
+        Validated design.
+    road : str
+        Road preset of the lock-torque check.
+
+    Returns
+    -------
+    dict
+        Keys ``name``, ``source``, ``kind``, ``brake``, ``mass`` [kg], ``weight`` [N],
+        ``rear_lift_deceleration`` [m/s^2] (inf for the quarter car), ``lock_road``,
+        ``lock_deceleration`` [m/s^2] (``None`` for the quarter car), ``surfaces`` (name ->
+        ``peak_slip``, ``peak_mu``, ``locked_mu`` [-]) and ``wheels`` (name -> ``radius`` [m],
+        ``inertia`` and ``effective_inertia`` [kg m^2], ``static_load`` [N],
+        ``max_brake_torque`` [N m], ``lock_load`` [N], ``lock_torque_at_peak`` [N m],
+        ``lock_margin`` [-]).
+    """
+    rd = get_road(road)
+    veh = design.vehicle
+    fz_static = static_loads(design)
+    d_lift = rear_lift_deceleration(design)
+    if veh.geometry is None:
+        d_lock = None
+        fz_lock = fz_static
+    else:
+        d_lock = min(G * math.cos(design.resistances.grade) * rd.peak_mu, d_lift)
+        fz_lock = np.array([loads(design, d_lock).front, fz_static[1]])
+    wheels: dict[str, dict[str, float]] = {}
+    for w, (name, wh) in enumerate(zip(veh.wheel_names, veh.wheels, strict=True)):
+        t_max = _max_brake_torque(design, w)
+        t_lock = wh.radius * rd.peak_mu * float(fz_lock[w])
+        wheels[name] = {
+            "radius": wh.radius,
+            "inertia": wh.inertia,
+            "effective_inertia": wh.effective_inertia,
+            "static_load": float(fz_static[w]),
+            "max_brake_torque": t_max,
+            "lock_load": float(fz_lock[w]),
+            "lock_torque_at_peak": t_lock,
+            "lock_margin": t_max / t_lock if t_lock > 0 else math.inf,
+        }
+    surfaces = {
+        n: {"peak_slip": r.peak_slip, "peak_mu": r.peak_mu, "locked_mu": r.locked_mu}
+        for n, r in ROADS.items()
+    }
+    return {
+        "name": design.name,
+        "source": design.source,
+        "kind": veh.kind,
+        "brake": design.brake,
+        "mass": veh.mass,
+        "weight": veh.mass * G,
+        "rear_lift_deceleration": d_lift,
+        "lock_road": rd.name,
+        "lock_deceleration": d_lock,
+        "surfaces": surfaces,
+        "wheels": wheels,
+    }
+
+
+def _print_summary(s: dict[str, Any]) -> None:
+    d_lift = s["rear_lift_deceleration"]
+    lift = (
+        "none (quarter car)" if math.isinf(d_lift) else f"{d_lift:.2f} m/s^2 ({d_lift / G:.3f} g)"
+    )
+    print(f"design {s['name']} ({s['source']}): {s['kind']}, {s['brake']} brake")
+    print(f"  mass                     {s['mass']:.1f} kg")
+    print(f"  weight m g               {s['weight']:.1f} N")
+    print(f"  rear-lift deceleration   {lift}")
+    print()
+    print(f"  {'surface':<20}{'peak slip [-]':>14}{'peak mu [-]':>13}{'locked mu [-]':>15}")
+    for name, r in s["surfaces"].items():
+        print(f"  {name:<20}{r['peak_slip']:>14.3f}{r['peak_mu']:>13.3f}{r['locked_mu']:>15.3f}")
+    print()
+    cols = (
+        ("wheel", "", 7),
+        ("R", "[m]", 7),
+        ("J_eff", "[kg m^2]", 10),
+        ("static Fz", "[N]", 11),
+        ("max T_b", "[N m]", 10),
+        ("lock Fz", "[N]", 10),
+        ("lock T", "[N m]", 10),
+        ("margin", "[-]", 8),
+    )
+    print("  " + "".join(f"{c:>{w}}" if k else f"{c:<{w}}" for k, (c, _, w) in enumerate(cols)))
+    print("  " + "".join(f"{u:>{w}}" for _, u, w in cols))
+    for name, r in s["wheels"].items():
+        print(
+            f"  {name:<7}{r['radius']:>7.3f}{r['effective_inertia']:>10.3f}"
+            f"{r['static_load']:>11.1f}{r['max_brake_torque']:>10.1f}{r['lock_load']:>10.1f}"
+            f"{r['lock_torque_at_peak']:>10.1f}{r['lock_margin']:>8.3f}"
+        )
+    mu = s["surfaces"][s["lock_road"]]["peak_mu"]
+    print()
+    print(f"  max T_b: brake torque at full command; lock T = R mu* Fz on {s['lock_road']}", end="")
+    print(f" (mu* = {mu:.3f})")
+    if s["lock_deceleration"] is None:
+        print("  at the static load m g; margin = max T_b / lock T (> 1: the brake can lock it)")
+    else:
+        d = s["lock_deceleration"]
+        print(
+            "  lock Fz: the front wheel's largest braking load, at d = g min(mu*, a/h)"
+            f" = {d:.2f} m/s^2 ({d / G:.3f} g);"
+        )
+        print("  the rear wheel's static load (braking only unloads it);")
+        print("  margin = max T_b / lock T (> 1: the brake can lock the wheel)")
+
+
+def _info(args: argparse.Namespace) -> int:
+    design = load_design_arg(args)
+    summary = design_summary(design, args.road)
+    if args.json:
+        dump_json(summary)
+    else:
+        _print_summary(summary)
+    return 0
+
+
+def torque_curve_table(design: Design, wheel: str, omega: float, points: int) -> dict[str, Any]:
+    """``mrabs torque-curve`` data: the MR brake curve of one wheel, JSON-ready.
+
+    Parameters
+    ----------
+    design : Design
+        Validated design.
+    wheel : str
+        Wheel name (``front``/``rear`` or ``wheel``).
+    omega : float
+        Wheel speed [rad/s], finite and >= 0 (sets the viscous part).
+    points : int
+        Number of current points from 0 to ``I_max`` (>= 2).
+
+    Returns
+    -------
+    dict
+        ``wheel``, ``omega`` [rad/s], ``current`` [A], ``torque``, ``field_torque``,
+        ``viscous_torque`` [N m] (lists), plus the curve object under ``"_curve"``.
+    """
+    if not math.isfinite(omega) or omega < 0:
+        raise ValueError(f"--omega {omega} is not allowed: give a finite wheel speed >= 0 rad/s")
+    if points < 2:
+        raise ValueError(f"--points {points} is not allowed: give at least 2 current points")
+    w = design.vehicle.wheel_index(wheel)
+    curve = torque_curve(design.brakes[w].mr, omega=omega, n=points)
+    return {
+        "design": design.name,
+        "wheel": wheel,
+        "omega": curve.omega,
+        "current": curve.current,
+        "torque": curve.torque,
+        "field_torque": curve.field_torque,
+        "viscous_torque": curve.viscous_torque,
+        "_curve": curve,
+    }
+
+
+def _torque_curve(args: argparse.Namespace) -> int:
+    design = load_design_arg(args)
+    wheel = args.wheel if args.wheel is not None else design.vehicle.wheel_names[0]
+    table = torque_curve_table(design, wheel, args.omega, args.points)
+    curve = table.pop("_curve")
+    if args.plot is not None:  # before any output: a bad path fails with nothing printed
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from ..plots.brake import torque_curve_figure
+
+        fig = torque_curve_figure(
+            curve, title=f"{design.name} {wheel} MR brake at ω = {curve.omega:g} rad/s"
+        )
+        save_figure(fig, args.plot)
+    if args.json:
+        dump_json(table)
+        return 0
+    print(f"MR brake torque, {design.name} {wheel} wheel, omega = {curve.omega:g} rad/s")
+    print(f"  {'current':>9}{'field':>11}{'viscous':>11}{'total':>11}")
+    print(f"  {'[A]':>9}{'[N m]':>11}{'[N m]':>11}{'[N m]':>11}")
+    for i, th, tv, tb in zip(
+        curve.current, curve.field_torque, curve.viscous_torque, curve.torque, strict=True
+    ):
+        print(f"  {i:>9.3f}{th:>11.2f}{tv:>11.2f}{tb:>11.2f}")
+    if args.plot is not None:
+        print(f"figure written to {args.plot}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``info`` and ``torque-curve`` sub-commands to ``mrabs``."""
+    p = subparsers.add_parser(
+        "info",
+        help="masses, loads, friction peaks, brake torque and lock margin of a design",
+        description="Masses, static wheel loads, the friction peak of every road preset, "
+        "each wheel's maximum brake torque against the torque that locks it at peak friction "
+        "(the lock margin, SPEC §3) and the rear-lift deceleration g a/h (SPEC §4).",
+    )
+    add_design_argument(p)
+    p.add_argument(
+        "--road",
+        default=LOCK_ROAD,
+        metavar="NAME",
+        help=f"road preset of the lock-torque check (default: {LOCK_ROAD})",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON (SI units) instead of a table")
+    p.set_defaults(func=_info)
+
+    q = subparsers.add_parser(
+        "torque-curve",
+        help="MR brake torque (field + viscous) against coil current",
+        description="Table (and figure) of the MR brake torque T_b = T_H(i) + T_mu(omega), "
+        "field and viscous parts, against coil current i from 0 to I_max.",
+    )
+    add_design_argument(q)
+    q.add_argument("--wheel", metavar="NAME", help="wheel name (default: the front/only wheel)")
+    q.add_argument(
+        "--omega",
+        type=float,
+        default=0.0,
+        metavar="RAD_S",
+        help="wheel speed for the viscous part [rad/s] (default: 0)",
+    )
+    q.add_argument(
+        "--points", type=int, default=61, metavar="N", help="current points (default: 61)"
+    )
+    q.add_argument("--json", action="store_true", help="print JSON (SI units) instead of a table")
+    q.add_argument("--plot", metavar="FILE.png", help="also save the figure (format from suffix)")
+    q.set_defaults(func=_torque_curve)

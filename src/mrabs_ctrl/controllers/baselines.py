@@ -1,0 +1,430 @@
+"""Baseline ABS controllers: a slip bang-bang and a production-style rule-based cycle.
+
+Both follow the controller protocol (:mod:`mrabs_ctrl.controllers.protocol`) and are the
+yardsticks the designed slip controllers (PID, sliding mode, fuzzy) are judged against.
+
+``bang_bang``
+    MATLAB's ABS example: full driver demand while the slip is below its reference, zero
+    (release) above it, optionally with a hysteresis band. It needs the slip, i.e. the body
+    speed, which a production ABS does not measure.
+``rule_based``
+    A Bosch-style pressure-build / hold / release / reapply cycle driven *only* by the wheel
+    speed and the wheel's circumferential deceleration, with the three thresholds ``-a``,
+    ``+a`` and ``+A`` of production ABS (Bosch, *Automotive Handbook*, chapter "Antilock
+    braking system", control cycle on high and low friction). It never reads the slip, the
+    body speed or the slip reference.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..design.params import Design, G
+from .protocol import (
+    KERNEL_SIGNATURE,
+    M_ACTIVE,
+    M_DEMAND,
+    M_DT,
+    M_FIRST,
+    M_SLIP,
+    M_SLIP_REF,
+    M_WDECEL,
+    Controller,
+)
+
+__all__ = [
+    "PHASES",
+    "bang_bang_controller",
+    "rule_based_controller",
+]
+
+# --- bang-bang ---------------------------------------------------------------------------------
+_BB_HYST = 0  # gains: total hysteresis band width [-]
+_BB_LOW = 1  # gains: release level as a fraction of the demand [-]
+_BB_ON = 0  # state: 1.0 while applying, 0.0 while releasing
+
+
+@nb.cfunc(KERNEL_SIGNATURE, cache=True)
+def _bang_bang_kernel(g, s, m):
+    dem = m[M_DEMAND]
+    if m[M_ACTIVE] < 0.5:
+        s[_BB_ON] = 1.0
+        return dem
+    if m[M_FIRST] > 0.5:
+        s[_BB_ON] = 1.0
+    e = m[M_SLIP_REF] - m[M_SLIP]  # > 0: slip below the reference -> apply
+    half = 0.5 * g[_BB_HYST]
+    if e > half:
+        s[_BB_ON] = 1.0
+    elif e < -half:
+        s[_BB_ON] = 0.0
+    if s[_BB_ON] > 0.5:
+        return dem
+    return g[_BB_LOW] * dem
+
+
+def bang_bang_controller(
+    design: Design,
+    *,
+    road: object = None,
+    hysteresis: float = 0.0,
+    release_level: float = 0.0,
+) -> Controller:
+    """Bang-bang slip controller (MATLAB ABS example style).
+
+    Per wheel and control sample, with slip error ``e = slip_ref - slip`` and band width
+    ``h = hysteresis``::
+
+        e >  h/2  ->  apply:   command = driver demand          (M_DEMAND)
+        e < -h/2  ->  release: command = release_level * demand (0 by default)
+        otherwise ->  keep the previous decision (relay with hysteresis)
+
+    With ``h = 0`` it is the MATLAB example's ``sign(slip_ref - slip)`` relay. The relay
+    starts (and restarts when ABS engages, ``M_FIRST``) in the apply state. The limit cycle
+    it produces through the coil lag (amplitude, frequency) is what a describing-function
+    analysis of a relay with hysteresis predicts (SPEC §8).
+
+    Parameters
+    ----------
+    design : Design
+        Sets the number of wheels.
+    road : object
+        Ignored (registry signature): the slip reference comes from the simulator.
+    hysteresis : float
+        Total width of the hysteresis band around the reference, ``>= 0`` [-] (slip).
+    release_level : float
+        Command while releasing as a fraction of the driver's demand, in ``[0, 1)`` [-].
+
+    Returns
+    -------
+    Controller
+        Name ``"bang_bang"``; gains ``(n_wheels, 2)`` = ``[hysteresis, release_level]``,
+        state ``(n_wheels, 1)`` = ``[applying]``.
+
+    Raises
+    ------
+    ValueError
+        ``hysteresis`` negative or not below 1, ``release_level`` outside ``[0, 1)``.
+    """
+    h = float(hysteresis)
+    if not (math.isfinite(h) and 0.0 <= h < 1.0):
+        raise ValueError(
+            f"bang_bang: hysteresis = {hysteresis!r} must be a slip band width in [0, 1)"
+        )
+    low = float(release_level)
+    if not (math.isfinite(low) and 0.0 <= low < 1.0):
+        raise ValueError(
+            f"bang_bang: release_level = {release_level!r} must be a fraction of the "
+            "demand in [0, 1)"
+        )
+    n = design.vehicle.n_wheels
+    gains = np.tile([h, low], (n, 1))
+    state = np.ones((n, 1))
+    return Controller(
+        "bang_bang",
+        gains,
+        state,
+        _bang_bang_kernel,
+        {"hysteresis": h, "release_level": low},
+    )
+
+
+# --- rule-based (Bosch-style) cycle ------------------------------------------------------------
+PHASES: dict[int, str] = {
+    1: "build (driver demand)",
+    2: "hold (-a exceeded, test the speed drop)",
+    3: "release",
+    4: "hold (after release, wait for reacceleration)",
+    5: "reapply fast (+A exceeded)",
+    6: "hold (+a < acceleration < +A)",
+    7: "build slowly",
+}
+"""Phase numbers of the rule-based cycle (state ``[0]``) and their meaning."""
+
+# gains layout
+_RB_AM = 0  # -a: deceleration threshold [m/s^2] (positive number)
+_RB_AP = 1  # +a: reacceleration threshold [m/s^2]
+_RB_AB = 2  # +A: large reacceleration threshold [m/s^2]
+_RB_DV = 3  # speed-drop threshold of phase 2 [m/s]
+_RB_RREL = 4  # release rate [A/s]
+_RB_RAPP = 5  # fast reapply rate [A/s]
+_RB_RSLOW = 6  # slow build rate [A/s]
+_RB_THOLD = 7  # longest hold in phase 4 without +a before releasing further [s]
+_RB_TAU = 8  # deceleration filter time constant [s] (0: none)
+_RB_STEP = 9  # phase-7 start, fraction between the lowest and the starting release command [-]
+_RB_FLOOR = 10  # phase-3 release floor, fraction of the last release level [-]
+_RB_NG = 11
+# state layout
+_S_PHASE = 0  # phase number (PHASES)
+_S_CMD = 1  # current command [A]
+_S_TIMER = 2  # time in the phase [s]
+_S_DROP = 3  # phase 2: integral of (decel - a) [m/s]
+_S_DEC = 4  # filtered deceleration [m/s^2]
+_S_ILOCK = 5  # command when the last release began [A]
+_S_SEENAP = 6  # phase 4: +a seen (1.0) or not
+_S_IMIN = 7  # lowest command of the last release [A]
+_N_RB_STATE = 8
+
+
+@nb.cfunc(KERNEL_SIGNATURE, cache=True)
+def _rule_based_kernel(g, s, m):
+    dem = m[M_DEMAND]
+    dt = m[M_DT]
+    if m[M_ACTIVE] < 0.5:
+        s[_S_PHASE] = 1.0
+        s[_S_CMD] = dem
+        return dem
+    raw = m[M_WDECEL]
+    if m[M_FIRST] > 0.5:
+        s[_S_PHASE] = 1.0
+        s[_S_CMD] = dem
+        s[_S_TIMER] = 0.0
+        s[_S_DROP] = 0.0
+        s[_S_DEC] = raw
+        s[_S_ILOCK] = dem
+        s[_S_SEENAP] = 0.0
+        s[_S_IMIN] = 0.0
+    tau = g[_RB_TAU]
+    if tau > 0.0:
+        s[_S_DEC] += (raw - s[_S_DEC]) * dt / (tau + dt)
+    else:
+        s[_S_DEC] = raw
+    dec = s[_S_DEC]  # wheel circumferential deceleration [m/s^2]; < 0: reacceleration
+    a_minus = g[_RB_AM]
+    a_plus = g[_RB_AP]
+    a_big = g[_RB_AB]
+    phase = int(s[_S_PHASE] + 0.5)
+    cmd = s[_S_CMD]
+    s[_S_TIMER] += dt
+    nxt = phase
+    if phase == 1:
+        cmd = dem
+        if dec > a_minus:
+            nxt = 2
+    elif phase == 2:
+        s[_S_DROP] += (dec - a_minus) * dt
+        if dec <= a_minus:
+            nxt = 7
+        elif s[_S_DROP] > g[_RB_DV]:
+            s[_S_ILOCK] = cmd
+            nxt = 3
+    elif phase == 3:
+        cmd = max(cmd - g[_RB_RREL] * dt, min(cmd, g[_RB_FLOOR] * s[_S_ILOCK]))
+        if dec <= a_minus:
+            nxt = 4
+    elif phase == 4:
+        if -dec > a_big:
+            nxt = 5
+        elif -dec > a_plus:
+            s[_S_SEENAP] = 1.0
+        elif s[_S_SEENAP] > 0.5:
+            nxt = 7  # reacceleration over: the wheel runs with the body again
+        elif dec > a_minus:
+            s[_S_ILOCK] = cmd
+            nxt = 3
+        elif s[_S_TIMER] > g[_RB_THOLD]:
+            cmd = max(cmd - g[_RB_RREL] * dt, 0.0)  # low friction: release further until +a
+            s[_S_IMIN] = min(s[_S_IMIN], cmd)
+    elif phase == 5:
+        cmd += g[_RB_RAPP] * dt
+        if -dec <= a_big:
+            nxt = 6
+    elif phase == 6:
+        if -dec > a_big:
+            nxt = 5
+        elif -dec <= a_plus:
+            nxt = 7
+    else:  # phase 7
+        cmd += g[_RB_RSLOW] * dt
+        if dec > a_minus:
+            nxt = 2
+    if nxt != phase:
+        if nxt == 4:
+            s[_S_IMIN] = cmd
+        if nxt == 7 and (phase == 4 or phase == 6):
+            i_min = min(s[_S_IMIN], cmd)
+            cmd = max(cmd, i_min + g[_RB_STEP] * (s[_S_ILOCK] - i_min))
+        s[_S_TIMER] = 0.0
+        s[_S_DROP] = 0.0
+        s[_S_SEENAP] = 0.0
+        s[_S_PHASE] = float(nxt)
+    cmd = min(max(cmd, 0.0), dem)
+    s[_S_CMD] = cmd
+    return cmd
+
+
+def rule_based_controller(
+    design: Design,
+    *,
+    road: object = None,
+    a_minus: float = 1.4 * G,
+    a_plus: float = 0.8 * G,
+    a_big: float = 4.5 * G,
+    speed_drop: float = 0.5,
+    release_rate: float = 200.0,
+    reapply_rate: float = 20.0,
+    build_rate: float = 9.0,
+    hold_time: float = 0.016,
+    decel_filter: float = 0.0,
+    reapply_step: float = 0.6,
+    release_floor: float = 0.2,
+) -> Controller:
+    """Production-style ABS cycle on wheel speed and wheel deceleration only.
+
+    The logic sees the wheel's circumferential deceleration ``d = -d(omega R)/dt``
+    (``M_WDECEL``, a backward difference of the measured wheel speed; ``d < 0`` is
+    reacceleration), the driver's demand and the sample time. It keeps its own command and
+    never reads the slip, the body speed or the slip reference (``M_SLIP``, ``M_V``,
+    ``M_SLIP_REF``): a production ABS has none of them. The measured coil current is not read
+    either, because with the hydraulic brake that slot holds the line pressure [Pa].
+
+    State machine (phase numbers as in the Bosch control cycle, :data:`PHASES`; ``a`` =
+    ``a_minus``, ``+a`` = ``a_plus``, ``A`` = ``a_big``)::
+
+        phase | command                   | leaves when                        | to
+        ------+---------------------------+------------------------------------+----
+          1   | driver demand (build)     | d > a          (-a exceeded)       | 2
+          2   | hold                      | d <= a         (false alarm)       | 7
+              |                           | int (d - a) dt > speed_drop        | 3
+          3   | release at release_rate,  | d <= a                             | 4
+              | not below release_floor * |                                    |
+              | (command at release start)|                                    |
+          4   | hold; after hold_time     | -d > A         (high friction)     | 5
+              | without +a: release on at | -d fell below +a after exceeding it| 7
+              | release_rate              | d > a          (still diverging)   | 3
+          5   | reapply at reapply_rate   | -d <= A                            | 6
+          6   | hold                      | -d > A                             | 5
+              |                           | -d <= +a                           | 7
+          7   | build at build_rate       | d > a                              | 2
+
+    On entering phase 7 from 4 or 6 the command jumps to at least
+    ``i_min + reapply_step * (i_lock - i_min)`` (``i_lock``: command when the last release
+    began, ``i_min``: lowest command of that release), the pressure memory of production
+    logics. The command is kept in ``[0, demand]`` (anti-windup); the cycle restarts in
+    phase 1 when ABS engages (``M_FIRST``) and returns the demand while ABS is inactive.
+
+    Phase 2 stands in for the Bosch slip threshold (which needs a vehicle-speed estimate):
+    the release starts once the wheel has fallen ``speed_drop`` [m/s] behind a line through
+    its speed at the ``-a`` crossing with slope ``-a``, i.e. once it has clearly decelerated
+    faster than the vehicle can. A ``-a`` crossing caused by a fast build (slip still rising
+    on the stable side of the friction peak) ends in phase 7 instead.
+
+    Threshold choice (one set for both vehicles; defaults, tuned on the validation matrix of
+    ``tests/test_closed_loop.py`` at 100 km/h):
+
+    - ``-a = 1.4 g``: must exceed the largest body deceleration of a stable stop, ``mu* g``
+      = 1.17 g on dry asphalt (the motorcycle is also lift-capped at ``g a/h`` = 1.17 g),
+      else the logic releases a stable wheel. Past the friction peak the brake-torque excess
+      decelerates the wheel at 3-7 g (up to 19 g at the motorcycle front on dry asphalt), so
+      the threshold is crossed within milliseconds on every road. Lower values (1.2 g) cut
+      the build short on dry asphalt; higher ones (2 g) detect late on wet roads.
+    - ``+a = 0.8 g``: a wheel that reaccelerates faster than this is recovering from a slip
+      excursion; once the reacceleration falls back below ``+a`` it runs with the body again
+      and the command is rebuilt.
+    - ``+A = 4.5 g``: after a release the wheel reaccelerates at up to 2.5-4 g on snow and
+      3.5-5 g on wet cobblestone but 9-30 g on asphalt (measured), so ``+A`` flags high
+      friction, where the command is reapplied fast.
+    - Rates: release 200 A/s (the full 6 A in 30 ms, faster than the 20 ms coil can
+      follow), reapply 20 A/s, slow build 9 A/s; ``hold_time`` 16 ms, ``release_floor``
+      0.2, ``reapply_step`` 0.6. Measured efficiency at 100 km/h with the MR brake:
+      0.88-0.92 on the six validation roads of both vehicles.
+
+    Parameters
+    ----------
+    design : Design
+        Sets the number of wheels.
+    road : object
+        Ignored: the logic does not know the road (registry signature).
+    a_minus : float
+        ``-a``, deceleration threshold, given as a positive number [m/s^2].
+    a_plus : float
+        ``+a``, reacceleration threshold [m/s^2].
+    a_big : float
+        ``+A``, large reacceleration threshold, ``> a_plus`` [m/s^2].
+    speed_drop : float
+        Phase-2 release threshold on the wheel's speed lag behind the ``-a`` line [m/s].
+    release_rate : float
+        Command ramp while releasing [A/s].
+    reapply_rate : float
+        Command ramp while reacceleration exceeds ``+A`` [A/s].
+    build_rate : float
+        Slow command ramp of phase 7 [A/s].
+    hold_time : float
+        Longest hold in phase 4 without reaching ``+a`` before releasing further [s].
+    decel_filter : float
+        Time constant of a first-order filter on the measured deceleration [s] (0: none;
+        use a few ms with an encoder).
+    reapply_step : float
+        Phase-7 start level between the lowest and the starting command of the last
+        release, in ``[0, 1]`` [-].
+    release_floor : float
+        Phase-3 release stops at this fraction of the command at the release start, in
+        ``[0, 1)`` [-] (phase 4 releases further if the wheel does not reaccelerate).
+
+    Returns
+    -------
+    Controller
+        Name ``"rule_based"``; gains ``(n_wheels, 11)``, state ``(n_wheels, 8)`` =
+        ``[phase, command, timer, speed drop, filtered decel, i_lock, +a seen, i_min]``.
+
+    Raises
+    ------
+    ValueError
+        A non-finite or non-positive threshold or rate, ``a_big <= a_plus``, a negative hold
+        time or filter constant, ``reapply_step`` outside ``[0, 1]`` or ``release_floor``
+        outside ``[0, 1)``.
+    """
+    vals = {
+        "a_minus": a_minus,
+        "a_plus": a_plus,
+        "a_big": a_big,
+        "speed_drop": speed_drop,
+        "release_rate": release_rate,
+        "reapply_rate": reapply_rate,
+        "build_rate": build_rate,
+    }
+    for key, val in vals.items():
+        x = float(val)
+        if not (math.isfinite(x) and x > 0.0):
+            raise ValueError(f"rule_based: {key} = {val!r} must be a finite number > 0")
+    if float(a_big) <= float(a_plus):
+        raise ValueError(
+            f"rule_based: a_big = {a_big!r} m/s^2 must exceed a_plus = {a_plus!r} m/s^2 "
+            "(+A is the large reacceleration threshold)"
+        )
+    for key, val in (("hold_time", hold_time), ("decel_filter", decel_filter)):
+        x = float(val)
+        if not (math.isfinite(x) and x >= 0.0):
+            raise ValueError(f"rule_based: {key} = {val!r} must be a finite number >= 0 [s]")
+    step = float(reapply_step)
+    if not (math.isfinite(step) and 0.0 <= step <= 1.0):
+        raise ValueError(f"rule_based: reapply_step = {reapply_step!r} must be in [0, 1]")
+    floor = float(release_floor)
+    if not (math.isfinite(floor) and 0.0 <= floor < 1.0):
+        raise ValueError(f"rule_based: release_floor = {release_floor!r} must be in [0, 1)")
+    row = np.zeros(_RB_NG)
+    row[_RB_AM] = a_minus
+    row[_RB_AP] = a_plus
+    row[_RB_AB] = a_big
+    row[_RB_DV] = speed_drop
+    row[_RB_RREL] = release_rate
+    row[_RB_RAPP] = reapply_rate
+    row[_RB_RSLOW] = build_rate
+    row[_RB_THOLD] = hold_time
+    row[_RB_TAU] = decel_filter
+    row[_RB_STEP] = step
+    row[_RB_FLOOR] = floor
+    n = design.vehicle.n_wheels
+    state = np.zeros((n, _N_RB_STATE))
+    state[:, _S_PHASE] = 1.0
+    info = {key: float(val) for key, val in vals.items()}
+    info.update(
+        hold_time=float(hold_time),
+        decel_filter=float(decel_filter),
+        reapply_step=step,
+        release_floor=floor,
+    )
+    return Controller("rule_based", np.tile(row, (n, 1)), state, _rule_based_kernel, info)

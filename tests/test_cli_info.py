@@ -1,0 +1,254 @@
+"""``mrabs info`` and ``mrabs torque-curve``: numbers equal library calls; bad input exits 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mrabs_ctrl import brake
+from mrabs_ctrl.cli import main
+from mrabs_ctrl.design import G, load_design
+from mrabs_ctrl.tyre import ROADS
+from mrabs_ctrl.vehicle import loads, rear_lift_deceleration, static_loads
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+DATA = Path(__file__).resolve().parents[1] / "src" / "mrabs_ctrl" / "data"
+
+
+def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, Any]:
+    rc = main([*argv, "--json"])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert err == ""
+    return json.loads(out)
+
+
+def run_bad(capsys: pytest.CaptureFixture[str], *argv: str) -> str:
+    """Run a command that must fail: exit 2, nothing on stdout, one line on stderr."""
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    assert rc == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert lines[0].startswith(f"mrabs {argv[0]}: error: ")
+    return lines[0]
+
+
+# ---------------------------------------------------------------------- info
+
+
+def test_info_json_motorcycle(capsys: pytest.CaptureFixture[str]) -> None:
+    design = load_design("motorcycle")
+    s = run_json(capsys, "info", "motorcycle")
+    mass = design.vehicle.mass
+    assert s["mass"] == mass == 250.0
+    assert s["rear_lift_deceleration"] == pytest.approx(rear_lift_deceleration(design), rel=1e-15)
+    assert s["rear_lift_deceleration"] == pytest.approx(G * 0.70 / 0.60)
+    assert set(s["surfaces"]) == set(ROADS)
+    for name, road in ROADS.items():
+        assert s["surfaces"][name]["peak_slip"] == road.peak_slip
+        assert s["surfaces"][name]["peak_mu"] == road.peak_mu
+    wheels = s["wheels"]
+    assert list(wheels) == ["front", "rear"]
+    static = [wheels[w]["static_load"] for w in wheels]
+    np.testing.assert_allclose(static, static_loads(design), rtol=1e-15)
+    assert sum(static) == pytest.approx(mass * G, rel=1e-12)
+    mu_pk = ROADS["asphalt_dry"].peak_mu
+    d_lock = min(G * mu_pk, rear_lift_deceleration(design))  # lift-limited: g a/h < g mu*
+    assert s["lock_road"] == "asphalt_dry"
+    assert s["lock_deceleration"] == pytest.approx(d_lock)
+    lock_loads = {"front": loads(design, d_lock).front, "rear": loads(design, 0.0).rear}
+    assert lock_loads["front"] == pytest.approx(mass * G)  # at g a/h the front carries all
+    for w, wb, wh in zip(wheels, design.brakes, design.vehicle.wheels, strict=True):
+        r = wheels[w]
+        assert r["radius"] == wh.radius
+        assert r["inertia"] == wh.inertia
+        t_max = float(brake.field_torque(wb.mr, wb.mr.coil.i_max))
+        assert r["max_brake_torque"] == pytest.approx(t_max, rel=1e-12)
+        assert r["lock_load"] == pytest.approx(lock_loads[w], rel=1e-12)
+        t_lock = wh.radius * mu_pk * lock_loads[w]
+        assert r["lock_torque_at_peak"] == pytest.approx(t_lock, rel=1e-12)
+        assert r["lock_margin"] == pytest.approx(t_max / t_lock, rel=1e-12)
+    # the shipped numbers: 932 / 861 N m front, 507 / 445 N m rear
+    assert wheels["front"]["max_brake_torque"] == pytest.approx(931.9, abs=0.1)
+    assert wheels["front"]["lock_torque_at_peak"] == pytest.approx(860.5, abs=0.1)
+    assert wheels["front"]["lock_margin"] > 1.0  # SPEC §3: the front brake can lock the wheel
+    assert wheels["rear"]["lock_torque_at_peak"] == pytest.approx(444.6, abs=0.1)
+
+
+def test_info_json_quarter_car(capsys: pytest.CaptureFixture[str]) -> None:
+    design = load_design("quarter_car")
+    s = run_json(capsys, "info", "quarter_car")
+    assert s["rear_lift_deceleration"] is None  # inf -> null
+    assert s["lock_deceleration"] is None
+    (r,) = s["wheels"].values()
+    assert r["static_load"] == pytest.approx(400.0 * G, rel=1e-15)
+    mr = design.brakes[0].mr
+    assert r["max_brake_torque"] == pytest.approx(float(brake.field_torque(mr, mr.coil.i_max)))
+    assert r["lock_torque_at_peak"] == pytest.approx(0.31 * ROADS["asphalt_dry"].peak_mu * 400 * G)
+
+
+def test_info_road_option_and_hydraulic(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    text = (DATA / "motorcycle.toml").read_text(encoding="utf-8")
+    assert 'brake = "mr"' in text
+    path = tmp_path / "hydraulic.toml"
+    path.write_text(text.replace('brake = "mr"', 'brake = "hydraulic"', 1), encoding="utf-8")
+    design = load_design(path)
+    s = run_json(capsys, "info", str(path), "--road", "snow")
+    assert s["brake"] == "hydraulic" and s["lock_road"] == "snow"
+    snow = ROADS["snow"]
+    assert s["lock_deceleration"] == pytest.approx(G * snow.peak_mu)  # below lift on snow
+    for w, wb in zip(s["wheels"], design.brakes, strict=True):
+        # the controllers' current command maps to pressure, capped at p_max
+        t_h = float(brake.field_torque(wb.mr, wb.mr.coil.i_max))
+        t_max = min(t_h, wb.hydraulic.torque_gain * wb.hydraulic.p_max)
+        assert s["wheels"][w]["max_brake_torque"] == pytest.approx(t_max, rel=1e-12)
+    front = load_design("motorcycle").vehicle.wheels[0]
+    assert s["wheels"]["front"]["lock_torque_at_peak"] == pytest.approx(
+        front.radius * snow.peak_mu * loads(design, G * snow.peak_mu).front
+    )
+
+
+def test_info_human_table(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["info"]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    assert "rear-lift deceleration   11.44 m/s^2 (1.167 g)" in out
+    for unit in ("[m]", "[kg m^2]", "[N]", "[N m]", "[-]"):
+        assert unit in out
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.strip()}
+    assert rows["asphalt_dry"][1:4] == ["0.170", "1.170", "0.760"]
+    assert rows["front"][-1] == "1.083"  # lock margin
+    assert rows["rear"][-1] == "1.141"
+
+
+# ---------------------------------------------------------------------- torque-curve
+
+
+@pytest.mark.parametrize(("design", "wheel"), [("motorcycle", "rear"), ("quarter_car", "wheel")])
+def test_torque_curve_json(capsys: pytest.CaptureFixture[str], design: str, wheel: str) -> None:
+    d = load_design(design)
+    mr = d.brakes[d.vehicle.wheel_index(wheel)].mr
+    s = run_json(capsys, "torque-curve", design, "--wheel", wheel, "--omega", "80", "--points", "9")
+    assert s["wheel"] == wheel and s["omega"] == 80.0
+    ref = brake.torque_curve(mr, omega=80.0, n=9)
+    np.testing.assert_allclose(s["current"], np.linspace(0.0, mr.coil.i_max, 9), rtol=1e-15)
+    np.testing.assert_allclose(s["field_torque"], brake.field_torque(mr, ref.current), rtol=1e-15)
+    np.testing.assert_allclose(s["viscous_torque"], brake.viscous_coefficient(mr) * 80.0)
+    np.testing.assert_allclose(s["torque"], ref.torque, rtol=1e-15)
+
+
+def test_torque_curve_defaults_and_table(capsys: pytest.CaptureFixture[str]) -> None:
+    s = run_json(capsys, "torque-curve")
+    assert s["wheel"] == "front" and s["omega"] == 0.0 and len(s["current"]) == 61
+    assert s["viscous_torque"] == [0.0] * 61
+    assert main(["torque-curve", "--points", "3", "--omega", "100"]) == 0
+    out, _ = capsys.readouterr()
+    assert "[A]" in out and "[N m]" in out
+    last = out.strip().splitlines()[-1].split()
+    mr = load_design().brakes[0].mr
+    assert float(last[0]) == mr.coil.i_max
+    assert float(last[3]) == pytest.approx(
+        float(brake.field_torque(mr, 6.0)) + 100 * brake.viscous_coefficient(mr), abs=0.005
+    )
+
+
+def test_torque_curve_plot(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    png = tmp_path / "curve.png"
+    s = run_json(capsys, "torque-curve", "--plot", str(png), "--omega", "30")
+    assert s["omega"] == 30.0
+    data = png.read_bytes()
+    assert len(data) > 5000 and data.startswith(PNG_MAGIC)
+    assert [p.name for p in tmp_path.iterdir()] == ["curve.png"]  # no temporary left over
+
+
+# ---------------------------------------------------------------------- bad input
+
+
+@pytest.fixture
+def bad_files(tmp_path: Path) -> dict[str, Path]:
+    good = (DATA / "motorcycle.toml").read_text(encoding="utf-8")
+    files = {
+        "malformed": "[design]\nname = 'x\nbrake = \n",
+        "nan": good.replace("mass = 250.0", "mass = nan", 1),
+    }
+    out = {}
+    for name, text in files.items():
+        out[name] = tmp_path / f"{name}.toml"
+        out[name].write_text(text, encoding="utf-8")
+    return out
+
+
+@pytest.mark.parametrize("command", ["info", "torque-curve"])
+def test_bad_designs_exit_2(
+    capsys: pytest.CaptureFixture[str], bad_files: dict[str, Path], command: str
+) -> None:
+    msg = run_bad(capsys, command, "no_such_design")
+    assert "no_such_design" in msg and "motorcycle" in msg
+    msg = run_bad(capsys, command, "missing/dir/bike.toml")
+    assert "missing/dir/bike.toml" in msg
+    msg = run_bad(capsys, command, str(bad_files["malformed"]))
+    assert "invalid TOML" in msg
+    msg = run_bad(capsys, command, str(bad_files["nan"]))
+    assert "vehicle.mass" in msg and "nan" in msg
+
+
+def test_bad_info_options_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    msg = run_bad(capsys, "info", "--road", "asphalt_dyr")
+    assert "did you mean 'asphalt_dry'" in msg
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["--wheel", "middle"], "unknown wheel 'middle'"),
+        (["quarter_car", "--wheel", "front"], "unknown wheel 'front'"),
+        (["--omega", "-5"], "--omega -5.0"),
+        (["--omega", "nan"], "--omega nan"),
+        (["--omega", "inf"], "--omega inf"),
+        (["--points", "1"], "--points 1"),
+    ],
+)
+def test_bad_torque_curve_options_exit_2_and_write_nothing(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, argv: list[str], needle: str
+) -> None:
+    png = tmp_path / "never.png"
+    msg = run_bad(capsys, "torque-curve", *argv, "--plot", str(png))
+    assert needle in msg
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("target", ["no_dir/out.png", "out.unknownformat"])
+def test_bad_plot_path_exit_2(capsys: pytest.CaptureFixture[str], tmp_path: Path, target: str):
+    msg = run_bad(capsys, "torque-curve", "--plot", str(tmp_path / target))
+    assert "cannot" in msg
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_console_script_exits_2_on_bad_design() -> None:
+    exe = shutil.which("mrabs", path=str(Path(sys.executable).parent)) or shutil.which("mrabs")
+    assert exe is not None, "the mrabs console script is not installed"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(
+        [exe, "info", "no_such_design.toml"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("mrabs info: error: no_such_design.toml")

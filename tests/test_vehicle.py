@@ -1,0 +1,356 @@
+"""Vehicle plant: load transfer, rear lift, locked-wheel stop, stick rule, energy closure."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from mrabs_ctrl import brake
+from mrabs_ctrl.design import Design, G, check_design, load_design
+from mrabs_ctrl.tyre import burckhardt
+from mrabs_ctrl.vehicle import loads, pack_plant, rear_lift_deceleration, rhs, static_loads
+from mrabs_ctrl.vehicle.core import (
+    AUX_FX,
+    AUX_FZ,
+    AUX_FZRAW,
+    AUX_LIFT,
+    AUX_TB,
+    N_AUX_PER_WHEEL,
+    plant_rhs,
+    state_size,
+)
+from mrabs_ctrl.vehicle.plant import PlantParams
+
+MOTO = load_design("motorcycle")
+QCAR = load_design("quarter_car")
+
+
+def no_resistances(design: Design) -> Design:
+    """The design with rolling and aerodynamic resistance switched off (level road)."""
+    res = replace(design.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0)
+    return check_design(replace(design, resistances=res))
+
+
+def rhs_aux(params: PlantParams, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``plant_rhs`` with its auxiliary outputs."""
+    dx = np.empty_like(x)
+    aux = np.full((params.n_wheels, N_AUX_PER_WHEEL), np.nan)
+    plant_rhs(
+        np.ascontiguousarray(x),
+        np.ascontiguousarray(u, dtype=np.float64),
+        params.vp,
+        params.wp,
+        params.bp,
+        params.road.model,
+        params.road.params,
+        dx,
+        aux,
+    )
+    return dx, aux
+
+
+def random_state(rng: np.random.Generator, design: Design, *, locked: float = 0.15) -> np.ndarray:
+    """A braking state: speed 0.5-40 m/s, slip in [-0.05, 1] (some wheels locked), currents."""
+    n = design.vehicle.n_wheels
+    x = np.zeros(state_size(n))
+    v = rng.uniform(0.5, 40.0)
+    x[0] = v
+    x[1] = rng.uniform(0.0, 50.0)
+    for w, wh in enumerate(design.vehicle.wheels):
+        slip = 1.0 if rng.random() < locked else rng.uniform(-0.05, 1.0)
+        x[2 + w] = v * (1.0 - slip) / wh.radius
+        x[2 + n + w] = rng.uniform(0.0, design.brakes[w].mr.coil.i_max)
+    x[2 + 2 * n :] = rng.uniform(0.0, 1e4, 3)
+    return x
+
+
+# ---------------------------------------------------------------------- motorcycle loads
+
+
+def test_rear_lift_deceleration_value() -> None:
+    geo = MOTO.vehicle.geometry
+    assert geo is not None and (geo.cg_to_front, geo.cg_height) == (0.70, 0.60)
+    assert rear_lift_deceleration(MOTO) == pytest.approx(G * 0.70 / 0.60, rel=1e-12)
+    assert rear_lift_deceleration(MOTO) == pytest.approx(11.44, abs=0.005)
+    assert math.isinf(rear_lift_deceleration(QCAR))
+
+
+@pytest.mark.parametrize("d", [-3.0, 0.0, 4.9, 9.80665, 11.0, 13.5, 20.0])
+def test_loads_sum_to_weight(d: float) -> None:
+    ld = loads(MOTO, d)
+    mg = MOTO.vehicle.mass * G
+    assert ld.front + ld.rear == pytest.approx(mg, rel=1e-12)
+    geo = MOTO.vehicle.geometry
+    assert geo is not None
+    assert ld.front == pytest.approx(
+        mg * geo.cg_to_rear / geo.wheelbase + MOTO.vehicle.mass * d * geo.cg_height / geo.wheelbase
+    )
+
+
+def test_static_loads() -> None:
+    np.testing.assert_allclose(static_loads(MOTO), [0.5 * 250 * G, 0.5 * 250 * G], rtol=1e-12)
+    np.testing.assert_allclose(static_loads(QCAR), [400 * G], rtol=1e-12)
+    with pytest.raises(ValueError, match="motorcycle"):
+        loads(QCAR, 1.0)
+
+
+def test_loads_lift_flag_at_g_a_over_h() -> None:
+    d_lift = rear_lift_deceleration(MOTO)
+    below, above = loads(MOTO, d_lift * (1 - 1e-9)), loads(MOTO, d_lift * (1 + 1e-9))
+    assert not below.lifted and below.rear > 0.0
+    assert above.lifted and above.rear < 0.0
+    assert abs(loads(MOTO, d_lift).rear) < 1e-9 * MOTO.vehicle.mass * G
+
+
+def test_plant_loads_sum_to_weight_at_random_states() -> None:
+    rng = np.random.default_rng(20240601)
+    params = pack_plant(MOTO)
+    mg = MOTO.vehicle.mass * G
+    lifted = 0
+    for _ in range(300):
+        x = random_state(rng, MOTO)
+        _, aux = rhs_aux(params, x, np.zeros(2))
+        assert aux[0, AUX_FZ] + aux[1, AUX_FZ] == pytest.approx(mg, rel=1e-12)
+        assert aux[1, AUX_FZ] >= 0.0
+        lifted += int(aux[0, AUX_LIFT])
+    assert lifted > 0  # the sample includes lifted states (front near peak, rear rolling)
+
+
+def test_plant_lift_flag_flips_where_balance_rear_load_crosses_zero() -> None:
+    """Front slip sweeps past a grippy peak (mu* 1.5 > a/h), rear free-rolling (mu_r = 0).
+
+    The balance ``m d = mu_f Fzf(d) + mu_r Fzr(d)`` gives ``d`` and ``Fzr = m g a/L - m d h/L``;
+    the flag must be set exactly where that ``d`` exceeds ``g a / h``.
+    """
+    design = no_resistances(MOTO)
+    grip = burckhardt("grip", 1.7, 23.99, 0.52)  # peak mu ~ 1.5 at slip 0.18
+    params = pack_plant(design, grip)
+    geo = design.vehicle.geometry
+    assert geo is not None
+    m, wb, h = design.vehicle.mass, geo.wheelbase, geo.cg_height
+    a, b = geo.cg_to_front, geo.cg_to_rear
+    d_lift = rear_lift_deceleration(design)
+    v = 20.0
+    rf, rr = (wh.radius for wh in design.vehicle.wheels)
+    flags, d_bal, fzr_bal = [], [], []
+    for slip in np.linspace(0.0, 0.2, 801):
+        x = np.zeros(state_size(2))
+        x[0], x[2], x[3] = v, v * (1 - slip) / rf, v / rr
+        dx, aux = rhs_aux(params, x, np.zeros(2))
+        mu_f = float(grip.mu(slip))
+        d = G * mu_f * b / wb / (1.0 - mu_f * h / wb)  # closed form with mu_r = 0
+        flags.append(aux[0, AUX_LIFT])
+        assert aux[1, AUX_LIFT] == aux[0, AUX_LIFT]
+        d_bal.append(d)
+        fzr_bal.append(aux[0, AUX_FZRAW])
+        assert aux[0, AUX_FZRAW] == pytest.approx(loads(design, d).rear, rel=1e-9, abs=1e-6)
+        if aux[0, AUX_LIFT] == 0.0:
+            assert -dx[0] == pytest.approx(d, rel=1e-12)
+            assert aux[0, AUX_FZ] == pytest.approx(loads(design, d).front, rel=1e-12)
+            assert aux[1, AUX_FZ] == pytest.approx(loads(design, d).rear, rel=1e-9, abs=1e-6)
+        else:
+            # lifted: rear load 0, front carries the weight, d = mu_f g
+            assert aux[1, AUX_FZ] == 0.0 and aux[1, AUX_FX] == 0.0
+            assert aux[0, AUX_FZ] == pytest.approx(m * G, rel=1e-12)
+            assert -dx[0] == pytest.approx(mu_f * G, rel=1e-12)
+    flags_a, d_a, fzr_a = np.array(flags), np.array(d_bal), np.array(fzr_bal)
+    np.testing.assert_array_equal(flags_a == 1.0, fzr_a < 0.0)
+    np.testing.assert_array_equal(flags_a == 1.0, d_a > d_lift * (1 + 1e-12))
+    assert flags_a[0] == 0.0 and flags_a[-1] == 1.0
+    k = int(np.argmax(flags_a))  # first lifted sample
+    assert d_a[k - 1] < d_lift < d_a[k]
+    assert np.all(flags_a[k:] == 1.0)  # mu_f rises monotonically up to the peak at 0.18
+    # and at the switch the front-wheel friction is mu_f = a/h (d = g a/h with mu_r = 0)
+    assert float(grip.mu(np.linspace(0.0, 0.2, 801)[k])) > a / h
+
+
+# ---------------------------------------------------------------------- quarter car
+
+
+V_STOP = 0.1  # end of the stop [m/s] (SPEC §1; = v_eps, below which slip is v / v_eps)
+
+
+def rk4_until_stop(
+    params: PlantParams, x0: np.ndarray, u: np.ndarray, dt: float, t_max: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Classical RK4 on :func:`vehicle.plant.rhs` until ``v`` crosses ``V_STOP`` (no clamping).
+
+    The last step is cut at ``v = V_STOP`` by linear interpolation. Returns times and states.
+    """
+    t, x = 0.0, x0.astype(float)
+    ts, xs = [t], [x.copy()]
+    while t < t_max:
+        k1 = rhs(t, x, u, params)
+        k2 = rhs(t + dt / 2, x + dt / 2 * k1, u, params)
+        k3 = rhs(t + dt / 2, x + dt / 2 * k2, u, params)
+        k4 = rhs(t + dt, x + dt * k3, u, params)
+        xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if xn[0] <= V_STOP:
+            frac = (x[0] - V_STOP) / (x[0] - xn[0])
+            ts.append(t + frac * dt)
+            xs.append(x + frac * (xn - x))
+            break
+        t, x = t + dt, xn
+        ts.append(t)
+        xs.append(x.copy())
+    return np.array(ts), np.array(xs)
+
+
+def test_locked_wheel_stopping_distance() -> None:
+    """Wheel held locked (omega = 0, coil at I_max): s = v0^2 / (2 g mu(1))."""
+    design = no_resistances(QCAR)
+    params = pack_plant(design, "asphalt_dry")
+    mr, wh = design.brakes[0].mr, design.vehicle.wheels[0]
+    i_max = mr.coil.i_max
+    mu_1 = params.road.locked_mu
+    # the yield torque holds the wheel: R mu(1) m g = 924 N m < T_H(I_max) = 1858 N m
+    assert wh.radius * mu_1 * design.vehicle.mass * G < float(brake.field_torque(mr, i_max))
+    v0 = 25.0
+    x0 = np.zeros(state_size(1))
+    x0[0], x0[3] = v0, i_max
+    t, x = rk4_until_stop(params, x0, np.array([i_max]), dt=1e-3, t_max=10.0)
+    assert x[-1, 0] == pytest.approx(V_STOP, rel=1e-12)
+    assert np.all(x[:, 2] == 0.0)  # stayed locked, exactly
+    s_expected = v0**2 / (2 * G * mu_1)  # 41.9 m (the last 0.1 m/s adds 0.7 mm)
+    assert x[-1, 1] == pytest.approx(s_expected, rel=0.005)
+    # constant deceleration g mu(1) while v >= v_eps: RK4 is exact but for the last step, cut
+    # by interpolation, whose stages dip below v_eps (slip < 1 there)
+    assert x[-1, 1] == pytest.approx((v0**2 - V_STOP**2) / (2 * G * mu_1), abs=1e-5)
+    assert t[-1] == pytest.approx((v0 - V_STOP) / (G * mu_1), abs=1e-5)
+    # all kinetic energy went into tyre sliding
+    assert x[-1, 4] == 0.0
+    ke_lost = 0.5 * design.vehicle.mass * (v0**2 - V_STOP**2)
+    assert x[-1, 5] == pytest.approx(ke_lost, rel=1e-6)
+
+
+def test_stick_rule_instantaneous() -> None:
+    """At omega = 0: domega = 0 while R Fx <= T_yield, (R Fx - T_yield)/J once it is above."""
+    design = no_resistances(QCAR)
+    params = pack_plant(design, "asphalt_dry")
+    mr, wh = design.brakes[0].mr, design.vehicle.wheels[0]
+    fx = params.road.locked_mu * design.vehicle.mass * G
+    drive = wh.radius * fx
+    for current in np.linspace(0.0, mr.coil.i_max, 61):
+        x = np.zeros(state_size(1))
+        x[0], x[3] = 15.0, current
+        dx, aux = rhs_aux(params, x, np.array([current]))
+        t_yield = float(brake.field_torque(mr, current))
+        if drive <= t_yield:
+            assert dx[2] == 0.0
+            assert aux[0, AUX_TB] == pytest.approx(drive)  # the brake reacts the tyre torque
+        else:
+            assert dx[2] == pytest.approx((drive - t_yield) / wh.effective_inertia, rel=1e-12)
+            assert aux[0, AUX_TB] == pytest.approx(t_yield)
+        assert dx[2] >= 0.0
+        assert dx[4] == 0.0  # no brake dissipation while stuck
+
+
+def test_stick_rule_release() -> None:
+    """Locked at I_max, command 0: the wheel stays at omega = 0 until the decaying field torque
+    drops below R Fx, then spins up; omega never goes negative (no clamping in this loop)."""
+    design = no_resistances(QCAR)
+    params = pack_plant(design, "asphalt_dry")
+    mr, wh = design.brakes[0].mr, design.vehicle.wheels[0]
+    tau = mr.coil.time_constant
+    drive = wh.radius * params.road.locked_mu * design.vehicle.mass * G
+    v0 = 25.0
+    x0 = np.zeros(state_size(1))
+    x0[0], x0[3] = v0, mr.coil.i_max
+    dt = 1e-4
+    t, x = rk4_until_stop(params, x0, np.array([0.0]), dt=dt, t_max=0.15)
+    t_yield = brake.field_torque(mr, x[:, 3])
+    np.testing.assert_allclose(x[:, 3], mr.coil.i_max * np.exp(-t / tau), rtol=1e-8)
+    held = t_yield > drive
+    assert held[0] and not held[-1]
+    k_rel = int(np.argmin(held))  # first sample with T_yield <= R Fx
+    assert np.all(held[:k_rel]) and not np.any(held[k_rel:])
+    assert np.all(x[:k_rel, 2] == 0.0)
+    assert np.all(x[k_rel + 1 :, 2] > 0.0)
+    assert np.all(np.diff(x[k_rel : k_rel + 100, 2]) > 0.0)  # spinning up (first 10 ms)
+    assert np.all(x[:, 2] >= 0.0)
+    # release current: T_H(i) = R Fx; the wheel lets go 20 ms * ln(6 / i_rel) after the step
+    i_rel = x[k_rel, 3]
+    assert float(brake.field_torque(mr, i_rel)) == pytest.approx(drive, rel=2e-3)
+    assert x[-1, 2] * wh.radius > 0.5 * x[-1, 0]  # wheel well on its way back to road speed
+
+
+def test_omega_at_zero_never_driven_backwards() -> None:
+    rng = np.random.default_rng(11)
+    for design in (MOTO, QCAR):
+        params = pack_plant(design)
+        n = design.vehicle.n_wheels
+        for _ in range(200):
+            x = random_state(rng, design)
+            x[2 : 2 + n] = 0.0
+            dx, _ = rhs_aux(params, x, rng.uniform(0.0, 6.0, n))
+            assert np.all(dx[2 : 2 + n] >= 0.0)
+
+
+# ---------------------------------------------------------------------- energy
+
+
+@pytest.mark.parametrize(
+    "design",
+    [MOTO, QCAR, replace(MOTO, resistances=replace(MOTO.resistances, grade=0.08))],
+    ids=["motorcycle", "quarter_car", "motorcycle_uphill"],
+)
+def test_energy_closure_at_random_states(design: Design) -> None:
+    """d/dt (1/2 m v^2 + sum 1/2 J w^2) = -(dE_brake + dE_tyre + dE_res), dE_brake >= 0."""
+    rng = np.random.default_rng(4242)
+    params = pack_plant(design)
+    n = design.vehicle.n_wheels
+    m = design.vehicle.mass
+    j = np.array([wh.effective_inertia for wh in design.vehicle.wheels])
+    for _ in range(400):
+        x = random_state(rng, design)
+        dx, aux = rhs_aux(params, x, rng.uniform(0.0, 6.0, n))
+        om, dom = x[2 : 2 + n], dx[2 : 2 + n]
+        dke = m * x[0] * dx[0] + float(np.sum(j * om * dom))
+        p_brake, p_tyre, p_res = dx[2 + 2 * n : 5 + 2 * n]
+        assert p_brake >= 0.0
+        assert np.all(aux[:, AUX_TB] >= 0.0)
+        scale = m * abs(x[0] * dx[0]) + float(np.sum(j * np.abs(om * dom))) + abs(p_tyre)
+        assert abs(dke + (p_brake + p_tyre + p_res)) <= 1e-9 * scale
+        assert dx[1] == x[0]
+
+
+# ---------------------------------------------------------------------- grade
+
+
+@pytest.mark.parametrize("grade", [0.0, 0.1, -0.1], ids=["level", "uphill", "downhill"])
+def test_load_transfer_on_a_grade_comes_from_ground_forces(grade: float) -> None:
+    """Pitch balance about the CG: ``Fzf a - Fzr b = (Fxf + Fxr) h``.
+
+    Gravity acts at the CG and has no moment about it, so on a grade the load transfer is
+    set by the tyre (ground) forces, not by ``m d``, and the rear lifts when
+    ``Fxf + Fxr >= m g cos(theta) a / h``, i.e. at ``d = g (cos(theta) a / h + sin(theta))``
+    (downhill: earlier than on the level). Resistances off, so the tyres are the only ground
+    forces.
+    """
+    res = replace(MOTO.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=grade)
+    design = check_design(replace(MOTO, resistances=res))
+    geo = design.vehicle.geometry
+    assert geo is not None
+    m, a, b, h = design.vehicle.mass, geo.cg_to_front, geo.cg_to_rear, geo.cg_height
+    weight_n = m * G * math.cos(grade)  # normal weight [N]
+    grip = burckhardt("grip", 1.7, 23.99, 0.52)
+    params = pack_plant(design, grip)
+    rf, rr = (wh.radius for wh in design.vehicle.wheels)
+    v = 20.0
+    for slip in np.linspace(0.0, 0.2, 81):
+        x = np.zeros(state_size(2))
+        x[0], x[2], x[3] = v, v * (1 - slip) / rf, v * 0.97 / rr  # rear at 3 % slip
+        dx, aux = rhs_aux(params, x, np.zeros(2))
+        fzf, fzr = aux[0, AUX_FZ], aux[1, AUX_FZ]
+        fx = aux[0, AUX_FX] + aux[1, AUX_FX]
+        assert fzf + fzr == pytest.approx(weight_n, rel=1e-12)
+        assert -dx[0] * m == pytest.approx(fx + m * G * math.sin(grade), rel=1e-9, abs=1e-9)
+        if aux[0, AUX_LIFT] == 0.0:
+            assert fzf * a - fzr * b == pytest.approx(fx * h, rel=1e-9, abs=1e-6)
+        else:
+            assert fx >= weight_n * a / h * (1 - 1e-12)
+    g_lift = G * (math.cos(grade) * a / h + math.sin(grade))
+    assert rear_lift_deceleration(design) == pytest.approx(g_lift, rel=1e-12)
