@@ -326,6 +326,12 @@ class SimResult:
         Reached ``v_stop`` within ``t_max``.
     final_state : ndarray
         Plant state at the end (layout of :mod:`mrabs_ctrl.vehicle.core`).
+    controller, design : str
+        Names.
+    wheel_names : tuple of str
+    wheel_radius : tuple of float
+        Rolling radius per wheel [m].
+    scenario : Scenario
     """
 
     t: np.ndarray
@@ -350,6 +356,7 @@ class SimResult:
     controller: str
     design: str
     wheel_names: tuple[str, ...]
+    wheel_radius: tuple[float, ...]
     scenario: Scenario = field(repr=False)
 
 
@@ -533,6 +540,7 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
         controller=p.ctrl.name,
         design=design.name,
         wheel_names=names,
+        wheel_radius=tuple(float(r) for r in p.plant.wp[:, 0]),
         scenario=p.scen,
     )
 
