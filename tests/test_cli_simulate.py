@@ -1,0 +1,101 @@
+"""`mrabs simulate`: JSON keys and numbers, figures, bad input -> exit 2 with one line."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mrabs_ctrl import load_design, make_controller, simulate
+from mrabs_ctrl.cli import main
+
+REQUIRED = (
+    "stopping_distance",
+    "stopping_time",
+    "ideal_distance",
+    "efficiency",
+    "adhesion_utilisation",
+    "slip_rms",
+    "slip_iae",
+    "peak_slip",
+    "lock_time",
+    "peak_current",
+    "rms_current",
+    "coil_energy",
+    "rear_lift_time",
+    "min_rear_load",
+    "energy_closure_error",
+)
+
+
+def test_json_matches_the_library(capsys):
+    code = main(
+        [
+            "simulate",
+            "quarter_car",
+            "--controller",
+            "constant",
+            "--road",
+            "snow",
+            "--speed",
+            "15",
+            "--json",
+        ]
+    )
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in REQUIRED:
+        assert key in out
+    assert out["controller"] == "constant" and out["road"] == "snow" and out["speed"] == 15.0
+    qc = load_design("quarter_car")
+    ref = simulate(qc, make_controller("constant", qc, road="snow"), road="snow", speed=15.0)
+    assert out["stopping_distance"] == pytest.approx(ref.metrics["stopping_distance"], rel=1e-12)
+    assert out["min_rear_load"] is None  # NaN for the quarter car -> JSON null
+
+
+def test_table_and_figures(tmp_path, capsys):
+    code = main(["simulate", "--road", "asphalt_wet", "--speed", "12", "--plot", str(tmp_path)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "stopping_distance" in text and "efficiency" in text
+    for stem in ("slip", "torque", "current", "speed", "distance", "overview"):
+        f = tmp_path / f"{stem}.png"
+        assert f.stat().st_size > 5000
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_mu_jump_option(capsys):
+    code = main(["simulate", "quarter_car", "--mu-jump", "snow@10", "--jump-by", "speed", "--json"])
+    assert code == 0
+    jumped = json.loads(capsys.readouterr().out)
+    main(["simulate", "quarter_car", "--json"])
+    plain = json.loads(capsys.readouterr().out)
+    assert jumped["stopping_distance"] > plain["stopping_distance"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["simulate", "--road", "asfalt_dry"], "road"),
+        (["simulate", "--speed", "-1"], "speed"),
+        (["simulate", "--speed", "nan"], "speed"),
+        (["simulate", "--controller", "pdi"], "did you mean 'pid'"),
+        (["simulate", "no_such_design"], "no_such_design"),
+        (["simulate", "--sample-time", "0.00105"], "sample_time"),
+        (["simulate", "--mu-jump", "snow@x"], None),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path):
+    if needle is None:  # argparse's own type error
+        with pytest.raises(SystemExit) as info:
+            main([*argv, "--plot", str(tmp_path)])
+        assert info.value.code == 2
+        assert list(tmp_path.iterdir()) == []
+        return
+    code = main([*argv, "--plot", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert needle in err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []  # nothing written
