@@ -15,7 +15,14 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-from .brake import BP_HDELAY, BP_IMAX, BP_TYPE, HYDRAULIC, pressure_command
+from .brake import (
+    BP_HDELAY,
+    BP_IMAX,
+    BP_TYPE,
+    HYDRAULIC,
+    equivalent_current,
+    pressure_command,
+)
 from .controllers.protocol import (
     KERNEL_SIGNATURE,
     M_ACTIVE,
@@ -278,7 +285,7 @@ def run_stop(
                 )
                 meas[M_DEMAND] = dem
                 meas[M_UMAX] = bp[w, BP_IMAX]
-                meas[M_CURRENT] = x[2 + n + w]
+                meas[M_CURRENT] = equivalent_current(bp, w, x[2 + n + w])
                 meas[M_ACTIVE] = 1.0 if active else 0.0
                 meas[M_FIRST] = 1.0 if first else 0.0
                 meas[M_WHEEL] = w

@@ -52,6 +52,7 @@ __all__ = [
     "TorqueCurve",
     "actuator_rate",
     "coil_step_response",
+    "equivalent_current",
     "field_torque",
     "field_torque_kernel",
     "pack_brake",
@@ -183,6 +184,31 @@ def pressure_command(bp: np.ndarray, w: int, i_cmd: float) -> float:
     """
     i = min(max(i_cmd, 0.0), bp[w, BP_IMAX])
     return min(mr_field_torque_kernel(bp, w, i) / bp[w, BP_KP], bp[w, BP_PMAX])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def equivalent_current(bp: np.ndarray, w: int, a: float) -> float:
+    """Coil-current equivalent [A] of the actuator state ``a`` (the inverse of
+    :func:`pressure_command`).
+
+    MR brake: ``a`` itself. Hydraulic brake: the current at which the MR brake's static
+    field torque equals ``K_p p``, so a controller reading its measured current sees the
+    same units on either brake (capped at ``I_max`` where the MR curve saturates below it).
+    """
+    if bp[w, BP_TYPE] == MR:
+        return a
+    torque = bp[w, BP_KP] * max(a, 0.0)
+    lo = 0.0
+    hi = bp[w, BP_IMAX]
+    if mr_field_torque_kernel(bp, w, hi) <= torque:
+        return hi
+    for _ in range(60):  # bisection: T_H(i) is monotone
+        mid = 0.5 * (lo + hi)
+        if mr_field_torque_kernel(bp, w, mid) < torque:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 @nb.njit(cache=True, error_model="numpy")

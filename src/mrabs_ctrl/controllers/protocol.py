@@ -55,7 +55,7 @@ M_WDECEL = 6  # wheel circumferential deceleration, -d(omega R)/dt, backward dif
 M_SLIP_REF = 7  # slip reference for this wheel [-]
 M_DEMAND = 8  # driver's demanded command (upper bound of the output) [A]
 M_UMAX = 9  # actuator command limit I_max [A]
-M_CURRENT = 10  # measured coil current [A]
+M_CURRENT = 10  # measured coil current [A] (hydraulic brake: its static-equivalent current)
 M_ACTIVE = 11  # 1.0 while ABS is active (speed above the cut-off), else 0.0
 M_FIRST = 12  # 1.0 on the first sample after ABS engages (for bumpless transfer), else 0.0
 M_WHEEL = 13  # wheel index (0 = front / single wheel, 1 = rear)

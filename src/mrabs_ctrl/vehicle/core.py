@@ -96,6 +96,12 @@ AUX_FZRAW = 6  # rear normal load from the balance, before lift handling [N] (sa
 N_AUX_PER_WHEEL = 8
 
 KMH_PER_MS = 3.6
+MIN_PITCH_DENOMINATOR = 0.1
+"""Smallest ``1 - (mu_f - mu_r) h / L`` the closed-form load balance is used with [-].
+
+Below it (a rear tyre driving, ``mu_r < 0``, while the front brakes at its peak) the
+balance's positive feedback unloads the rear wheel: it is treated as lifted.
+"""
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -197,19 +203,28 @@ def plant_rhs(
         # and Y = mu_f Fzf + mu_r Fzr + F_res is linear in Y (gravity acts at the CG)
         h_l = vp[VP_H] / vp[VP_L]
         f_grade = m * vp[VP_G] * vp[VP_SIN]
-        y = (m * gc * (mu_f * vp[VP_B] + mu_r * vp[VP_A]) / vp[VP_L] + f_ext - f_grade) / (
-            1.0 - (mu_f - mu_r) * h_l
-        )
-        d = (y + f_grade) / m
-        fzr = m * gc * vp[VP_A] / vp[VP_L] - y * h_l
-        aux[0, AUX_FZRAW] = fzr
-        aux[1, AUX_FZRAW] = fzr
+        den = 1.0 - (mu_f - mu_r) * h_l
+        fz_static_r = m * gc * vp[VP_A] / vp[VP_L]
+        y = 0.0
+        if den > MIN_PITCH_DENOMINATOR:
+            y = (m * gc * (mu_f * vp[VP_B] + mu_r * vp[VP_A]) / vp[VP_L] + f_ext - f_grade) / den
+            fzr = fz_static_r - y * h_l
+        else:
+            # (mu_f - mu_r) h / L >= 1 (a driving rear tyre, mu_r < 0, under hard front
+            # braking): the balance has no solution with the rear on the ground
+            fzr = -1.0
         lift = 0.0
+        raw = fzr
         if fzr < 0.0:
-            # rear wheel lifted: flagged, front carries the weight
+            # rear wheel lifted: flagged, the front carries the weight
             lift = 1.0
+            y = mu_f * m * gc + f_ext - f_grade
             fzr = 0.0
-            d = mu_f * gc + f_ext / m
+            if den <= MIN_PITCH_DENOMINATOR:
+                raw = min(fz_static_r - y * h_l, 0.0)
+        aux[0, AUX_FZRAW] = raw
+        aux[1, AUX_FZRAW] = raw
+        d = (y + f_grade) / m
         fzf = m * gc - fzr  # the loads always sum to the weight (no aero pitch moment)
         aux[0, AUX_LIFT] = lift
         aux[1, AUX_LIFT] = lift
