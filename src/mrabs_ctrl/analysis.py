@@ -32,8 +32,9 @@ from scipy.optimize import brentq
 from .brake import BP_IMAX, mr_field_torque_kernel
 from .design.params import Design
 from .linear import (
+    InfeasibleOperatingPointError,
     LinearSlipModel,
-    OperatingPointError,
+    _check_other_slip,
     _check_slip,
     _check_speed,
     _max_field_torque,
@@ -164,8 +165,7 @@ def pole_map(
         _check_speed(float(v))
     for lam in lam_grid:
         _check_slip(float(lam))
-    if other_slip is not None:
-        _check_slip(other_slip, "other_slip")
+    other_slip = _check_other_slip(other_slip)
     n_v, n_l = v_grid.size, lam_grid.size
     pole = np.empty((n_v, n_l))
     feasible = np.zeros((n_v, n_l), dtype=bool)
@@ -300,9 +300,7 @@ def dc_gain_vs_speed(
                 resistances=resistances,
                 other_slip=other_slip,
             )
-        except OperatingPointError as exc:
-            if "not allowed" in str(exc):
-                raise
+        except InfeasibleOperatingPointError:
             continue
         ok[k] = True
         names = (m.design, m.wheel, m.road)
@@ -368,7 +366,9 @@ def loop(plant: LinearSlipModel | LTI, controller: LTI | float) -> LTI:
     p = _siso(plant)
     if isinstance(p, control.StateSpace):
         p = control.tf(p)
-    return controller * p
+    L = controller * p
+    L.name = f"L_{p.name}"
+    return L
 
 
 def closed_loop(plant: LinearSlipModel | LTI, controller: LTI | float) -> LTI:

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import control
 import numpy as np
@@ -87,6 +87,7 @@ from .vehicle.core import (
 from .vehicle.plant import DEFAULT_V_EPS, PlantParams, pack_plant
 
 __all__ = [
+    "InfeasibleOperatingPointError",
     "LinearSlipModel",
     "MimoSlipModel",
     "OperatingPoint",
@@ -99,7 +100,7 @@ __all__ = [
     "slip_pole",
 ]
 
-FD_STEP = 1e-5
+FD_STEP = 1e-6
 """Step of the central differences (two ``control.linearize`` calls, ``eps = +-FD_STEP``) in
 the scaled states (slip [-], current [A], brake torque [N m] for the hydraulic pressure)."""
 _FEASIBLE_GRID = np.unique(
@@ -111,6 +112,11 @@ small), spacing 0.0025 above."""
 
 class OperatingPointError(ValueError):
     """The requested operating point does not exist (the message says why and what can)."""
+
+
+class InfeasibleOperatingPointError(OperatingPointError):
+    """A valid slip and speed that the brake cannot hold: it needs less torque than the
+    off-state viscous drag, or more than the field torque at ``I_max`` (or ``p_max``)."""
 
 
 @dataclass(frozen=True)
@@ -213,11 +219,13 @@ class LinearSlipModel:
     delay: float
     delay_order: int
     method: str
+    _tf: control.TransferFunction = field(repr=False)
 
     @property
     def tf(self) -> control.TransferFunction:
-        """Transfer function ``i_cmd -> slip`` [1/A]."""
-        return control.tf(self.plant[0, 0], name=f"{self.plant.name}_tf")
+        """Transfer function ``i_cmd -> slip`` [1/A]: the two-state slip-and-actuator part
+        times the Padé factor (formed as a product, so no spurious conversion zeros)."""
+        return self._tf
 
     @property
     def poles(self) -> np.ndarray:
@@ -227,7 +235,7 @@ class LinearSlipModel:
     @property
     def dc_gain(self) -> float:
         """Static gain ``i_cmd -> slip`` [1/A] (``-b k / a`` without delay or lag effects)."""
-        return float(np.real(control.dcgain(self.plant[0, 0])))
+        return float(np.real(control.dcgain(self._tf)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -412,6 +420,16 @@ def _check_slip(slip: float, what: str = "slip") -> float:
     return float(slip)
 
 
+def _check_other_slip(other_slip: float | None) -> float | None:
+    """The other wheel's slip: in [0, 1) (0: rolling without slip, a tiny holding torque)."""
+    if other_slip is None:
+        return None
+    x = _finite(other_slip, "other_slip")
+    if not 0.0 <= x < 1.0:
+        raise OperatingPointError(f"other_slip = {x:g} is not allowed: give a slip in [0, 1)")
+    return x
+
+
 def _wheel_index(design: Design, wheel: str | None) -> int:
     return 0 if wheel is None else design.vehicle.wheel_index(wheel)
 
@@ -484,15 +502,14 @@ def _time_constant(pp: PlantParams, w: int) -> float:
 
 
 def _intervals_text(pp: PlantParams, w: int, v: float, other_slip: float | None) -> str:
-    lo, hi = 0.0, 1.0
-    found = feasible_slips_pp(pp, w, v, other_slip)
+    found = _feasible_slips_pp(pp, w, v, other_slip)
     if not found:
         return "no slip in (0, 1) can be held at this speed"
-    parts = [f"{max(a, lo):.3g}–{min(b, hi):.3g}" for a, b in found]
+    parts = [f"{a:.3g}–{b:.3g}" for a, b in found]
     return "slips this brake can hold here: about " + ", ".join(parts)
 
 
-def feasible_slips_pp(
+def _feasible_slips_pp(
     pp: PlantParams, w: int, v: float, other_slip: float | None = None
 ) -> list[tuple[float, float]]:
     """Intervals of slip (grid resolution) that wheel ``w`` can hold: packed-plant version."""
@@ -550,9 +567,8 @@ def feasible_slips(
     """
     pp = _plant_params(design, road, brake, resistances)
     _check_speed(speed)
-    if other_slip is not None:
-        _check_slip(other_slip, "other_slip")
-    return feasible_slips_pp(pp, _wheel_index(design, wheel), float(speed), other_slip)
+    other_slip = _check_other_slip(other_slip)
+    return _feasible_slips_pp(pp, _wheel_index(design, wheel), float(speed), other_slip)
 
 
 def _operating_points(
@@ -569,15 +585,17 @@ def _operating_points(
         t_field, t_max = float(req["t_field"][w]), _max_field_torque(pp, w)
         where = f"{name} slip {lam[w]:g} at {v:g} m/s on {pp.road.name}"
         if t_field <= 0.0:
-            raise OperatingPointError(
+            raise InfeasibleOperatingPointError(
                 f"{where} needs a brake torque {req['t_b'][w]:.4g} N m, below the off-state "
                 f"viscous drag {req['t_visc'][w]:.4g} N m: the slip is too small; "
                 + _intervals_text(pp, w_main, v, other_slip)
             )
         if t_field >= t_max:
-            raise OperatingPointError(
+            raise InfeasibleOperatingPointError(
                 f"{where} needs a field torque {t_field:.4g} N m, at or above the brake's "
-                f"maximum {t_max:.4g} N m (I_max = {pp.bp[w, BP_IMAX]:g} A); "
+                f"maximum {t_max:.4g} N m (I_max = {pp.bp[w, BP_IMAX]:g} A"
+                + (f", p_max = {pp.bp[w, BP_PMAX]:g} Pa" if pp.bp[w, BP_TYPE] == HYDRAULIC else "")
+                + "); "
                 + _intervals_text(pp, w_main, v, other_slip)
             )
         current = brentq(
@@ -728,6 +746,10 @@ def _numerical_abcd(
     A = s[:, None] * A / s[None, :]
     B = s[:, None] * B
     C = C / s[None, :]
+    # structural entries, exact by construction (the differences leave ~1e-12 noise):
+    # the slip outputs are the slip states, and no output feeds through from the command
+    C[:n] = np.hstack((np.eye(n), np.zeros((n, n))))
+    D[:] = 0.0
     return A, B, C, D
 
 
@@ -839,8 +861,7 @@ def linearize(
     pp = _plant_params(design, road, brake, resistances)
     _check_speed(speed)
     lam0 = _check_slip(slip)
-    if other_slip is not None:
-        _check_slip(other_slip, "other_slip")
+    other_slip = _check_other_slip(other_slip)
     _check_delay(delay, delay_order)
     v = float(speed)
     lam = _slips_of(pp, w, lam0, other_slip)
@@ -864,9 +885,15 @@ def linearize(
         a = float(A[0, 0])
         k_state = pp.bp[w, BP_KP] if pp.bp[w, BP_TYPE] == HYDRAULIC else op.brake_gain
         b = float(A[0, 1] / k_state) if k_state != 0.0 else math.nan
-    A, B, C, D, dnames = _with_input_delay(A, B, C, D, delay, delay_order, ["delay"])
     act = "p" if pp.brake == "hydraulic" else "i"
     wname = pp.wheel_names[w]
+    tf = control.tf(control.ss(A, B, C[:1], D[:1]))
+    if delay > 0.0 and delay_order > 0:
+        tf = tf * control.tf(*control.pade(delay, delay_order))
+    tf = control.tf(
+        tf.num, tf.den, inputs=["i_cmd"], outputs=["slip"], name=f"{design.name}_{wname}_slip_tf"
+    )
+    A, B, C, D, dnames = _with_input_delay(A, B, C, D, delay, delay_order, ["delay"])
     plant = control.ss(
         A,
         B,
@@ -892,6 +919,7 @@ def linearize(
         delay=float(delay) if delay_order else 0.0,
         delay_order=int(delay_order) if delay > 0.0 else 0,
         method=method,
+        _tf=tf,
     )
 
 
@@ -979,18 +1007,34 @@ def slip_pole(
     """The slip pole ``a = d(dlam/dt)/dlam`` [1/s] alone, whether or not the brake can hold it.
 
     Unlike :func:`linearize` this needs no operating current (the brake torque enters
-    ``dlam/dt`` additively, so ``a`` does not depend on it): used for pole maps. Central
-    difference of :func:`frozen_speed_plant`'s slip rate, other wheels held.
+    ``dlam/dt`` additively, so ``a`` does not depend on it): used for pole maps. Analytic
+    for a single corner (equal to :attr:`LinearSlipModel.slip_pole`); for the motorcycle a
+    central difference of :func:`frozen_speed_plant`'s slip rate, other wheels held.
     """
     w = _wheel_index(design, wheel)
     pp = _plant_params(design, road, brake, resistances)
     _check_speed(speed)
-    lam = _slips_of(pp, w, _check_slip(slip), other_slip)
+    lam = _slips_of(pp, w, _check_slip(slip), _check_other_slip(other_slip))
     return _slip_pole_pp(pp, w, float(speed), lam)
 
 
 def _slip_pole_pp(pp: PlantParams, w: int, v: float, lam: np.ndarray) -> float:
+    """Analytic for a single corner, central difference of ``plant_rhs`` for the motorcycle."""
     n = pp.n_wheels
+    if n == 1:
+        req = _required(pp, v, lam)
+        return slip_dynamics_coefficients(
+            wheel_load=float(req["fz"][0]),
+            mass=pp.vp[VP_M],
+            radius=pp.wp[0, WP_R],
+            inertia=pp.wp[0, WP_J],
+            mu=float(req["mu"][0]),
+            mu_slope=float(pp.road.mu_slope(lam[0], v)),
+            speed=v,
+            slip=float(lam[0]),
+            deceleration=float(req["d"][0]),
+            viscous_coefficient=pp.bp[0, BP_CVISC],
+        )[0]
     zero = np.zeros(n)
     e = np.zeros(n)
     e[w] = FD_STEP

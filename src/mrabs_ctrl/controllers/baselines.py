@@ -29,6 +29,8 @@ from .protocol import (
     M_DEMAND,
     M_DT,
     M_FIRST,
+    M_OMEGA,
+    M_RADIUS,
     M_SLIP,
     M_SLIP_REF,
     M_WDECEL,
@@ -156,7 +158,9 @@ _RB_THOLD = 7  # longest hold in phase 4 without +a before releasing further [s]
 _RB_TAU = 8  # deceleration filter time constant [s] (0: none)
 _RB_STEP = 9  # phase-7 start, fraction between the lowest and the starting release command [-]
 _RB_FLOOR = 10  # phase-3 release floor, fraction of the last release level [-]
-_RB_NG = 11
+_RB_DVREL = 11  # phase-2 speed-drop threshold relative to the wheel speed at -a [-]
+_RB_VLOCK = 12  # wheel circumferential speed below which the wheel counts as locked [m/s]
+_RB_NG = 13
 # state layout
 _S_PHASE = 0  # phase number (PHASES)
 _S_CMD = 1  # current command [A]
@@ -166,7 +170,8 @@ _S_DEC = 4  # filtered deceleration [m/s^2]
 _S_ILOCK = 5  # command when the last release began [A]
 _S_SEENAP = 6  # phase 4: +a seen (1.0) or not
 _S_IMIN = 7  # lowest command of the last release [A]
-_N_RB_STATE = 8
+_S_VCROSS = 8  # wheel circumferential speed at the last -a crossing [m/s]
+_N_RB_STATE = 9
 
 
 @nb.cfunc(KERNEL_SIGNATURE, cache=True)
@@ -178,6 +183,7 @@ def _rule_based_kernel(g, s, m):
         s[_S_CMD] = dem
         return dem
     raw = m[M_WDECEL]
+    v_wheel = m[M_OMEGA] * m[M_RADIUS]  # wheel circumferential speed [m/s]
     if m[M_FIRST] > 0.5:
         s[_S_PHASE] = 1.0
         s[_S_CMD] = dem
@@ -187,6 +193,7 @@ def _rule_based_kernel(g, s, m):
         s[_S_ILOCK] = dem
         s[_S_SEENAP] = 0.0
         s[_S_IMIN] = 0.0
+        s[_S_VCROSS] = v_wheel
     tau = g[_RB_TAU]
     if tau > 0.0:
         s[_S_DEC] += (raw - s[_S_DEC]) * dt / (tau + dt)
@@ -200,23 +207,30 @@ def _rule_based_kernel(g, s, m):
     cmd = s[_S_CMD]
     s[_S_TIMER] += dt
     nxt = phase
+    locked = v_wheel < g[_RB_VLOCK]
     if phase == 1:
         cmd = dem
-        if dec > a_minus:
+        if dec > a_minus or locked:
             nxt = 2
     elif phase == 2:
         s[_S_DROP] += (dec - a_minus) * dt
-        if dec <= a_minus:
-            nxt = 7
-        elif s[_S_DROP] > g[_RB_DV]:
+        if locked or s[_S_DROP] > min(g[_RB_DV], g[_RB_DVREL] * s[_S_VCROSS]):
             s[_S_ILOCK] = cmd
             nxt = 3
+        elif dec <= a_minus:
+            nxt = 7
     elif phase == 3:
-        cmd = max(cmd - g[_RB_RREL] * dt, min(cmd, g[_RB_FLOOR] * s[_S_ILOCK]))
-        if dec <= a_minus:
-            nxt = 4
+        if locked:
+            cmd = max(cmd - g[_RB_RREL] * dt, 0.0)
+        else:
+            cmd = max(cmd - g[_RB_RREL] * dt, min(cmd, g[_RB_FLOOR] * s[_S_ILOCK]))
+            if dec <= a_minus:
+                nxt = 4
     elif phase == 4:
-        if -dec > a_big:
+        if locked:
+            s[_S_ILOCK] = cmd
+            nxt = 3
+        elif -dec > a_big:
             nxt = 5
         elif -dec > a_plus:
             s[_S_SEENAP] = 1.0
@@ -239,7 +253,7 @@ def _rule_based_kernel(g, s, m):
             nxt = 7
     else:  # phase 7
         cmd += g[_RB_RSLOW] * dt
-        if dec > a_minus:
+        if dec > a_minus or locked:
             nxt = 2
     if nxt != phase:
         if nxt == 4:
@@ -247,6 +261,8 @@ def _rule_based_kernel(g, s, m):
         if nxt == 7 and (phase == 4 or phase == 6):
             i_min = min(s[_S_IMIN], cmd)
             cmd = max(cmd, i_min + g[_RB_STEP] * (s[_S_ILOCK] - i_min))
+        if nxt == 2:
+            s[_S_VCROSS] = v_wheel
         s[_S_TIMER] = 0.0
         s[_S_DROP] = 0.0
         s[_S_SEENAP] = 0.0
@@ -271,12 +287,15 @@ def rule_based_controller(
     decel_filter: float = 0.0,
     reapply_step: float = 0.6,
     release_floor: float = 0.2,
+    speed_drop_fraction: float = 0.03,
+    lock_speed: float = 1.0,
 ) -> Controller:
     """Production-style ABS cycle on wheel speed and wheel deceleration only.
 
     The logic sees the wheel's circumferential deceleration ``d = -d(omega R)/dt``
     (``M_WDECEL``, a backward difference of the measured wheel speed; ``d < 0`` is
-    reacceleration), the driver's demand and the sample time. It keeps its own command and
+    reacceleration), the measured wheel speed (``M_OMEGA``, ``M_RADIUS``), the driver's
+    demand and the sample time. It keeps its own command and
     never reads the slip, the body speed or the slip reference (``M_SLIP``, ``M_V``,
     ``M_SLIP_REF``): a production ABS has none of them. The measured coil current is not read
     either, because with the hydraulic brake that slot holds the line pressure [Pa].
@@ -286,19 +305,26 @@ def rule_based_controller(
 
         phase | command                   | leaves when                        | to
         ------+---------------------------+------------------------------------+----
-          1   | driver demand (build)     | d > a          (-a exceeded)       | 2
-          2   | hold                      | d <= a         (false alarm)       | 7
-              |                           | int (d - a) dt > speed_drop        | 3
-          3   | release at release_rate,  | d <= a                             | 4
+          1   | driver demand (build)     | d > a (-a exceeded), or locked     | 2
+          2   | hold                      | int (d - a) dt > dv_rel, or locked | 3
+              |                           | d <= a         (false alarm)       | 7
+          3   | release at release_rate,  | d <= a and not locked              | 4
               | not below release_floor * |                                    |
-              | (command at release start)|                                    |
-          4   | hold; after hold_time     | -d > A         (high friction)     | 5
-              | without +a: release on at | -d fell below +a after exceeding it| 7
-              | release_rate              | d > a          (still diverging)   | 3
+              | (command at release start;|                                    |
+              | no floor while locked)    |                                    |
+          4   | hold; after hold_time     | locked                             | 3
+              | without +a: release on at | -d > A         (high friction)     | 5
+              | release_rate              | -d fell below +a after exceeding it| 7
+              |                           | d > a          (still diverging)   | 3
           5   | reapply at reapply_rate   | -d <= A                            | 6
           6   | hold                      | -d > A                             | 5
               |                           | -d <= +a                           | 7
-          7   | build at build_rate       | d > a                              | 2
+          7   | build at build_rate       | d > a, or locked                   | 2
+
+    with ``dv_rel = min(speed_drop, speed_drop_fraction * v_w0)``, ``v_w0`` the wheel's
+    circumferential speed ``omega R`` at the ``-a`` crossing, and *locked* meaning
+    ``omega R < lock_speed``: a wheel that has stopped turning shows no deceleration at all
+    (``d = 0``), so the deceleration alone would take it for a stable one.
 
     On entering phase 7 from 4 or 6 the command jumps to at least
     ``i_min + reapply_step * (i_lock - i_min)`` (``i_lock``: command when the last release
@@ -307,10 +333,13 @@ def rule_based_controller(
     phase 1 when ABS engages (``M_FIRST``) and returns the demand while ABS is inactive.
 
     Phase 2 stands in for the Bosch slip threshold (which needs a vehicle-speed estimate):
-    the release starts once the wheel has fallen ``speed_drop`` [m/s] behind a line through
-    its speed at the ``-a`` crossing with slope ``-a``, i.e. once it has clearly decelerated
-    faster than the vehicle can. A ``-a`` crossing caused by a fast build (slip still rising
-    on the stable side of the friction peak) ends in phase 7 instead.
+    the release starts once the wheel has fallen ``dv_rel`` behind a line through its speed
+    at the ``-a`` crossing with slope ``-a``, i.e. once it has clearly decelerated faster
+    than the vehicle can. The relative part (3 % of the wheel speed, like a slip threshold)
+    takes over below about 17 m/s, where the slip dynamics are fast (their pole scales with
+    ``1/v``, SPEC §5) and a fixed 0.5 m/s would let the wheel lock. A ``-a`` crossing
+    caused by a fast build (slip still rising on the stable side of the friction peak) ends
+    in phase 7 instead.
 
     Threshold choice (one set for both vehicles; defaults, tuned on the validation matrix of
     ``tests/test_closed_loop.py`` at 100 km/h):
@@ -327,10 +356,11 @@ def rule_based_controller(
     - ``+A = 4.5 g``: after a release the wheel reaccelerates at up to 2.5-4 g on snow and
       3.5-5 g on wet cobblestone but 9-30 g on asphalt (measured), so ``+A`` flags high
       friction, where the command is reapplied fast.
-    - Rates: release 200 A/s (the full 6 A in 30 ms, faster than the 20 ms coil can
+    - Rates: release 200 A/s (the full 6 A in 30 ms, about as fast as the 20 ms coil can
       follow), reapply 20 A/s, slow build 9 A/s; ``hold_time`` 16 ms, ``release_floor``
-      0.2, ``reapply_step`` 0.6. Measured efficiency at 100 km/h with the MR brake:
-      0.88-0.92 on the six validation roads of both vehicles.
+      0.2, ``reapply_step`` 0.6, ``speed_drop`` 0.5 m/s, ``speed_drop_fraction`` 0.03,
+      ``lock_speed`` 1 m/s (half the 2 m/s ABS cut-off). Measured efficiency at 100 km/h
+      with the MR brake: 0.88-0.93 on the validation roads of both vehicles, no lock.
 
     Parameters
     ----------
@@ -345,7 +375,8 @@ def rule_based_controller(
     a_big : float
         ``+A``, large reacceleration threshold, ``> a_plus`` [m/s^2].
     speed_drop : float
-        Phase-2 release threshold on the wheel's speed lag behind the ``-a`` line [m/s].
+        Phase-2 release threshold on the wheel's speed lag behind the ``-a`` line [m/s]
+        (absolute part of ``dv_rel``).
     release_rate : float
         Command ramp while releasing [A/s].
     reapply_rate : float
@@ -363,12 +394,19 @@ def rule_based_controller(
     release_floor : float
         Phase-3 release stops at this fraction of the command at the release start, in
         ``[0, 1)`` [-] (phase 4 releases further if the wheel does not reaccelerate).
+    speed_drop_fraction : float
+        Relative phase-2 threshold, a fraction of the wheel speed at the ``-a`` crossing
+        [-].
+    lock_speed : float
+        Wheel circumferential speed ``omega R`` below which the wheel counts as locked
+        [m/s]; keep it below the ABS cut-off speed.
 
     Returns
     -------
     Controller
-        Name ``"rule_based"``; gains ``(n_wheels, 11)``, state ``(n_wheels, 8)`` =
-        ``[phase, command, timer, speed drop, filtered decel, i_lock, +a seen, i_min]``.
+        Name ``"rule_based"``; gains ``(n_wheels, 13)``, state ``(n_wheels, 9)`` =
+        ``[phase, command, timer, speed drop, filtered decel, i_lock, +a seen, i_min,
+        v_w0]``.
 
     Raises
     ------
@@ -385,6 +423,8 @@ def rule_based_controller(
         "release_rate": release_rate,
         "reapply_rate": reapply_rate,
         "build_rate": build_rate,
+        "speed_drop_fraction": speed_drop_fraction,
+        "lock_speed": lock_speed,
     }
     for key, val in vals.items():
         x = float(val)
@@ -417,6 +457,8 @@ def rule_based_controller(
     row[_RB_TAU] = decel_filter
     row[_RB_STEP] = step
     row[_RB_FLOOR] = floor
+    row[_RB_DVREL] = speed_drop_fraction
+    row[_RB_VLOCK] = lock_speed
     n = design.vehicle.n_wheels
     state = np.zeros((n, _N_RB_STATE))
     state[:, _S_PHASE] = 1.0

@@ -216,11 +216,12 @@ def pole_map_figure(pm: PoleMap, *, title: str | None = None) -> Figure:
         textcoords="offset points",
         fontsize=8,
     )
+    ax_a.set_yscale("symlog", linthresh=10.0)  # the unstable branch is small: keep it visible
     ax_a.set_ylabel("slip pole a [1/s]")
     ax_av.set_ylabel("a · v [m/s²]")
     ax_av.set_xlabel("equilibrium slip λ₀ [-]")
     ax_a.legend(fontsize=8, ncol=2)
-    fig.suptitle(title or f"{pm.design}, {pm.wheel} wheel, {pm.road}: stable below a = 0")
+    fig.suptitle(title or f"{pm.design} [{pm.wheel}], {pm.road}: stable below a = 0")
     return fig
 
 
@@ -235,5 +236,5 @@ def speed_sweep_figure(sweep: SpeedSweep, *, title: str | None = None) -> Figure
     ax_b.set_xlabel("speed v [m/s]")
     for ax in (ax_g, ax_b):
         ax.grid(True, alpha=0.3)
-    fig.suptitle(title or f"{sweep.design}, {sweep.wheel} wheel, {sweep.road}, λ₀ = {sweep.slip:g}")
+    fig.suptitle(title or f"{sweep.design} [{sweep.wheel}], {sweep.road}, λ₀ = {sweep.slip:g}")
     return fig

@@ -1,0 +1,298 @@
+"""End-to-end closed-loop validation matrix (issue 5): every controller, both vehicles.
+
+All stops start at 100 km/h (27.78 m/s) with the simulator's defaults: slip reference 0.9 x
+the road's peak slip, true slip measured (ideal sensors), the driver's demand ramping to
+full in 0.2 s, ABS handing back to the driver below 2 m/s, MR brake. The designed
+controllers are built for the road they stop on, ``make_controller(name, design,
+road=road)``; the baselines ignore the road.
+
+Controllers whose module is not written yet (``pid``, ``smc``, ``fuzzy_design``) are
+skipped, never passed by weaker assertions. Stops run two at a time on a thread pool of
+:func:`~mrabs_ctrl.simulate.simulate_batch` calls (the compiled core releases the GIL) and
+are cached per module, so the invariants are checked on every run without re-simulating.
+
+Reproduce the printed matrix with ``pytest tests/test_closed_loop.py -s -m "not slow"``.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+import math
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mrabs_ctrl import Design, SimResult, load_design, make_controller, simulate_batch
+from mrabs_ctrl.compare import compare_brakes
+from mrabs_ctrl.tyre import get_road
+
+SPEED = 100.0 / 3.6  # [m/s]
+DESIGNED = {"pid": "pid", "smc": "smc", "fuzzy": "fuzzy_design"}  # name -> module
+BASELINES = ("bang_bang", "rule_based")
+MATRIX = {
+    "motorcycle": ("asphalt_wet", "cobblestone_wet", "snow"),
+    "quarter_car": ("asphalt_dry", "asphalt_wet", "snow"),
+}
+ETA_DESIGNED = 0.95  # efficiency the designed slip controllers must reach [-]
+ETA_BASELINE = 0.85  # efficiency the baselines must reach [-]
+CLOSURE_TOL = 0.005  # energy closure error allowed [-]
+SLIP_BAND = 0.02  # mu-jump: slip error band [-]
+SETTLE = 0.3  # mu-jump: time allowed to come back into the band [s]
+SETTLE_WINDOW = 0.5  # mu-jump: the band must then hold for this long [s]
+WORKERS = 2
+
+
+def require(name: str) -> None:
+    """Skip when the module of a designed controller does not exist yet."""
+    module = DESIGNED.get(name)
+    if module and importlib.util.find_spec(f"mrabs_ctrl.controllers.{module}") is None:
+        pytest.skip(f"controller {name!r}: mrabs_ctrl.controllers.{module} not written yet")
+
+
+@functools.cache
+def design(vehicle: str) -> Design:
+    return load_design(vehicle)
+
+
+_CACHE: dict[tuple, SimResult] = {}
+
+
+def _key(vehicle: str, name: str, road: str, scen: dict[str, Any]) -> tuple:
+    return (vehicle, name, road, tuple(sorted((k, repr(v)) for k, v in scen.items())))
+
+
+def stops(vehicle: str, name: str, roads: tuple[str, ...], **scen: Any) -> list[SimResult]:
+    """One stop per road, controller built for that road; cached; two threads."""
+    d = design(vehicle)
+    todo = [r for r in roads if _key(vehicle, name, r, scen) not in _CACHE]
+    ctrls = {r: make_controller(name, d, road=r) for r in todo}
+
+    def run(road: str) -> SimResult:
+        return simulate_batch(d, ctrls[road], [dict(scen, road=road, speed=SPEED)], workers=1)[0]
+
+    with ThreadPoolExecutor(WORKERS) as pool:
+        for road, res in zip(todo, pool.map(run, todo), strict=True):
+            _CACHE[_key(vehicle, name, road, scen)] = res
+    return [_CACHE[_key(vehicle, name, r, scen)] for r in roads]
+
+
+def report(res: SimResult, road: str, extra: str = "") -> None:
+    m = res.metrics
+    print(
+        f"\n{res.design:<11} {res.controller:<10} {road:<16} eta = {m['efficiency']:.4f}  "
+        f"d = {m['stopping_distance']:7.2f} m (ideal {m['ideal_distance']:6.2f})  "
+        f"lock = {m['lock_time']:.3f} s  slip RMS = {m['slip_rms']:.4f}{extra}"
+    )
+
+
+# --- invariants -----------------------------------------------------------------------------
+def check_invariants(res: SimResult) -> None:
+    """What every stop must satisfy, whatever the controller."""
+    m = res.metrics
+    assert res.stopped, f"{res.controller}: did not stop within t_max"
+    assert math.isfinite(m["efficiency"])
+    if m["rear_lift_time"] > 0.0:
+        # the quasi-static pitch model leaves its range once the rear wheel lifts: the
+        # efficiency may pass 1 there, but then the lift must be on record
+        assert np.any(res.rear_lift) and m["min_rear_load"] < 0.0
+    else:
+        assert m["efficiency"] <= 1.0, f"{res.controller}: efficiency {m['efficiency']} > 1"
+    assert np.all(res.omega >= 0.0), "a wheel turned backwards"
+    assert m["energy_closure_error"] < CLOSURE_TOL, (
+        f"{res.controller} on {res.scenario.roads[0].name}: energy closure error "
+        f"{m['energy_closure_error']:.4g}"
+    )
+
+
+def check_current(res: SimResult) -> None:
+    """Coil current and its command stay within [0, I_max] on every wheel (MR brake)."""
+    d = design(res.design)
+    for w, wb in enumerate(d.brakes):
+        i_max = wb.mr.coil.i_max
+        assert res.i[:, w].min() >= -1e-9 and res.i[:, w].max() <= i_max * (1 + 1e-9)
+        assert res.i_cmd[:, w].min() >= 0.0 and res.i_cmd[:, w].max() <= i_max
+
+
+def has_friction_peak(road: str) -> bool:
+    return get_road(road).peak_slip < 1.0
+
+
+def matrix_params(names: tuple[str, ...]) -> list:
+    return [pytest.param(v, n, id=f"{v}-{n}") for v in MATRIX for n in names]
+
+
+# --- the matrix -------------------------------------------------------------------------------
+@pytest.mark.parametrize("vehicle, name", matrix_params(tuple(DESIGNED)))
+def test_designed_controller_matrix(vehicle: str, name: str) -> None:
+    """pid / smc / fuzzy: efficiency >= 0.95, no lock once ABS engages, current within
+    [0, I_max], and shorter stops than without ABS on every road with a friction peak.
+
+    Note: the driver's 0.2 s demand ramp alone bounds the quarter car on dry asphalt at
+    about 0.954 (the tyre cannot use the peak before the brake torque is there), so 0.95
+    leaves that case under half a percent of margin.
+    """
+    require(name)
+    roads = MATRIX[vehicle]
+    runs = stops(vehicle, name, roads)
+    base = stops(vehicle, "none", roads)
+    for road, res in zip(roads, runs, strict=True):
+        report(res, road)  # the whole row first, then the checks
+    for road, res, ref in zip(roads, runs, base, strict=True):
+        check_invariants(res)
+        check_current(res)
+        m = res.metrics
+        assert m["lock_time"] == 0.0, f"{name} locks a wheel on {road}"
+        assert m["efficiency"] >= ETA_DESIGNED, f"{name} on {road}: eta = {m['efficiency']:.4f}"
+        if has_friction_peak(road):
+            assert m["stopping_distance"] < ref.metrics["stopping_distance"]
+
+
+@pytest.mark.parametrize("vehicle, name", matrix_params(BASELINES))
+def test_baseline_matrix(vehicle: str, name: str) -> None:
+    """bang_bang / rule_based: efficiency >= 0.85 on the same roads, no lock, current
+    within [0, I_max], shorter than without ABS."""
+    roads = MATRIX[vehicle]
+    runs = stops(vehicle, name, roads)
+    base = stops(vehicle, "none", roads)
+    for road, res in zip(roads, runs, strict=True):
+        report(res, road)
+    for road, res, ref in zip(roads, runs, base, strict=True):
+        check_invariants(res)
+        check_current(res)
+        m = res.metrics
+        assert m["efficiency"] >= ETA_BASELINE, f"{name} on {road}: eta = {m['efficiency']:.4f}"
+        assert m["lock_time"] == 0.0, f"{name} locks a wheel on {road}"
+        if has_friction_peak(road):
+            assert m["stopping_distance"] < ref.metrics["stopping_distance"]
+
+
+def test_no_abs_reference_locks_and_obeys_invariants() -> None:
+    """The reference every ABS must beat: without ABS the wheels lock on every road."""
+    for vehicle, roads in MATRIX.items():
+        for road, res in zip(roads, stops(vehicle, "none", roads), strict=True):
+            report(res, road)
+            check_invariants(res)
+            check_current(res)
+            assert res.metrics["lock_time"] > 0.0
+
+
+# --- motorcycle on dry asphalt: rear lift -------------------------------------------------------
+@pytest.mark.parametrize("name", ["none", *BASELINES, *DESIGNED])
+def test_motorcycle_dry_asphalt_rear_lift(name: str) -> None:
+    """Motorcycle on dry asphalt: the stop is limited by rear lift, not by friction.
+
+    Peak friction 1.17 equals the lift deceleration g a/h = 1.17 g (a = 0.70 m, h = 0.60 m),
+    so braking at the friction peak unloads the rear wheel; the ideal stop is capped at the
+    lift deceleration. The quasi-static pitch model cannot follow a lifted wheel (it sets
+    the rear load to zero and carries on), so efficiencies near or above 1 are outside its
+    validity. This test records what each controller achieves (efficiency against the
+    lift-limited ideal, minimum rear load from the balance, time lifted, rear lock time)
+    and asserts only what must hold: a finite efficiency, the front wheel never locked
+    (lock = crash), the lift time reported and non-negative, and the invariants.
+    """
+    require(name)
+    (res,) = stops("motorcycle", name, ("asphalt_dry",))
+    m = res.metrics
+    pw = m["per_wheel"]
+    report(
+        res,
+        "asphalt_dry",
+        f"  min rear load = {m['min_rear_load']:.0f} N  lifted = {m['rear_lift_time']:.3f} s"
+        f"  rear lock = {pw['rear']['lock_time']:.3f} s",
+    )
+    assert math.isfinite(m["efficiency"]) and m["efficiency"] > 0.0
+    assert m["rear_lift_time"] >= 0.0 and math.isfinite(m["min_rear_load"])
+    if name != "none":
+        assert pw["front"]["lock_time"] == 0.0, f"{name} locks the front wheel"
+    check_invariants(res)
+    check_current(res)
+
+
+# --- mu-jumps -----------------------------------------------------------------------------------
+JUMPS = [("asphalt_dry", "asphalt_wet"), ("asphalt_wet", "asphalt_dry")]
+
+
+def jump_stop(name: str, start: str, after: str) -> SimResult:
+    return stops("quarter_car", name, (start,), road_changes=((15.0, after),), change_by="speed")[0]
+
+
+@pytest.mark.parametrize(
+    "name, start, after",
+    [pytest.param(n, a, b, id=f"{n}-{a}-to-{b}") for n in DESIGNED for a, b in JUMPS],
+)
+def test_mu_jump_designed(name: str, start: str, after: str) -> None:
+    """Quarter car, road switches when the speed falls below 15 m/s (the slip reference
+    follows the new road's peak): no wheel lock, and the slip is back within +-0.02 of its
+    reference within 0.3 s of the jump — from then on it stays in the band for 0.5 s."""
+    require(name)
+    res = jump_stop(name, start, after)
+    k = int(np.argmax(res.segment == 1))
+    assert res.segment[k] == 1, "the road never changed"
+    t_jump = res.t[k]
+    e = np.abs(res.slip[:, 0] - res.slip_ref[:, 0])
+    span = (res.t >= t_jump) & (res.t <= t_jump + SETTLE + SETTLE_WINDOW) & res.abs_active
+    out = np.nonzero(span & (e > SLIP_BAND))[0]
+    settle = float(res.t[out[-1]] - t_jump) if out.size else 0.0  # last exit from the band
+    report(res, f"{start}->{after}", f"  jump at {t_jump:.3f} s, back in band {settle:.3f} s")
+    check_invariants(res)
+    check_current(res)
+    assert res.metrics["lock_time"] == 0.0
+    assert res.t[span][-1] >= t_jump + SETTLE + 0.9 * SETTLE_WINDOW, "ABS ended too soon"
+    assert settle <= SETTLE, f"slip error still {e[out[-1]]:.4f} at {settle:.3f} s after the jump"
+
+
+@pytest.mark.parametrize(
+    "name, start, after",
+    [pytest.param(n, a, b, id=f"{n}-{a}-to-{b}") for n in BASELINES for a, b in JUMPS],
+)
+def test_mu_jump_baselines(name: str, start: str, after: str) -> None:
+    """The baselines cycle by design (no settling), but they must not lock either wheel
+    across the jump and must still beat no ABS."""
+    res = jump_stop(name, start, after)
+    ref = jump_stop("none", start, after)
+    report(res, f"{start}->{after}")
+    check_invariants(res)
+    check_current(res)
+    assert res.metrics["lock_time"] == 0.0
+    assert res.metrics["stopping_distance"] < ref.metrics["stopping_distance"]
+
+
+# --- MR vs hydraulic -------------------------------------------------------------------------
+@pytest.mark.parametrize("vehicle", list(MATRIX))
+def test_mr_vs_hydraulic_same_pid_design(vehicle: str) -> None:
+    """The same PID design on both brakes (default time constants: coil 20 ms; hydraulic
+    20 ms lag + 10 ms delay), wet asphalt: both stop, the report shows distance, slip RMS
+    and time to first slip peak for each, and neither beats the ideal stop."""
+    require("pid")
+    d = design(vehicle)
+    cmp = compare_brakes(d, "pid", road="asphalt_wet", speed=SPEED, workers=WORKERS)
+    print(cmp.to_text())
+    for run in cmp.runs:
+        assert run.stopped
+        check_invariants(run.result)
+        for key in ("stopping_distance", "slip_rms", "time_to_first_slip_peak"):
+            assert math.isfinite(getattr(run, key)), f"{run.brake}: {key} is not finite"
+        assert 0.0 < run.efficiency <= 1.0
+    check_current(cmp.mr.result)
+    text = cmp.to_text()
+    assert "mr" in text and "hydraulic" in text and "slip RMS" in text and "t_peak" in text
+
+
+# --- extended: the same matrix on the hydraulic brake (recorded, slow) --------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("vehicle, name", matrix_params((*BASELINES, *DESIGNED)))
+def test_hydraulic_brake_matrix_recorded(vehicle: str, name: str) -> None:
+    """Every controller on the hydraulic brake (lag + transport delay): recorded for the
+    MR-vs-hydraulic comparison; asserts the invariants and that ABS still beats no ABS."""
+    require(name)
+    roads = MATRIX[vehicle]
+    runs = stops(vehicle, name, roads, brake="hydraulic")
+    base = stops(vehicle, "none", roads, brake="hydraulic")
+    for road, res in zip(roads, runs, strict=True):
+        report(res, road, "  (hydraulic)")
+    for res, ref in zip(runs, base, strict=True):
+        check_invariants(res)
+        assert res.metrics["stopping_distance"] < ref.metrics["stopping_distance"]

@@ -1,0 +1,186 @@
+"""Tests for :mod:`mrabs_ctrl.compare` (MR vs hydraulic, controller tables) and its figures.
+
+Cheap controllers (``none``, ``bang_bang``, ``rule_based``) on the quarter car at 15 m/s
+keep this file fast; the full matrix lives in ``test_closed_loop.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from mrabs_ctrl import load_design, make_controller, simulate
+from mrabs_ctrl.compare import (
+    BrakeComparison,
+    ControllerTable,
+    compare_brakes,
+    compare_controllers,
+)
+from mrabs_ctrl.plots.compare import (
+    brake_comparison_figure,
+    efficiency_bars_figure,
+    slip_traces_figure,
+)
+
+SPEED = 15.0  # [m/s]
+
+
+@pytest.fixture(scope="module")
+def qc():
+    return load_design("quarter_car")
+
+
+@pytest.fixture(scope="module")
+def bb_cmp(qc) -> BrakeComparison:
+    return compare_brakes(qc, "bang_bang", road="asphalt_wet", speed=SPEED, workers=2)
+
+
+@pytest.fixture(scope="module")
+def table(qc) -> ControllerTable:
+    return compare_controllers(
+        qc, ["none", "bang_bang", "rule_based"], roads=["asphalt_wet", "snow"], speed=SPEED
+    )
+
+
+# --- compare_brakes ------------------------------------------------------------------------------
+def test_brake_comparison_runs_both_brakes_with_one_controller(qc, bb_cmp) -> None:
+    assert bb_cmp.mr.brake == "mr" and bb_cmp.hydraulic.brake == "hydraulic"
+    assert bb_cmp.mr.result.scenario.brake == "mr"
+    assert bb_cmp.hydraulic.result.scenario.brake == "hydraulic"
+    assert bb_cmp.controller == "bang_bang" and bb_cmp.road == "asphalt_wet"
+    assert bb_cmp.mr.actuator_unit == "A" and bb_cmp.hydraulic.actuator_unit == "Pa"
+    for run in bb_cmp.runs:
+        assert run.stopped
+        assert 0.0 < run.efficiency <= 1.0
+        for key in ("stopping_distance", "slip_rms", "time_to_first_slip_peak"):
+            assert math.isfinite(getattr(run, key))
+    # the hydraulic line pressure stays within p_max; the MR current within I_max
+    assert bb_cmp.hydraulic.peak_actuator <= qc.brakes[0].hydraulic.p_max
+    assert bb_cmp.mr.peak_actuator <= qc.brakes[0].mr.coil.i_max
+    assert bb_cmp.distance_difference == pytest.approx(
+        bb_cmp.hydraulic.stopping_distance - bb_cmp.mr.stopping_distance
+    )
+    assert bb_cmp.time_constants["coil"] == (qc.brakes[0].mr.coil.time_constant,)
+    assert bb_cmp.time_constants["hydraulic_delay"] == (qc.brakes[0].hydraulic.delay,)
+
+
+def test_transport_delay_widens_and_delays_the_relay_cycle(bb_cmp) -> None:
+    """The hydraulic brake's 10 ms transport delay sits inside the relay loop: the first slip
+    peak can only come later, the limit cycle grows (slip RMS up) and the stop lengthens."""
+    mr, hy = bb_cmp.mr, bb_cmp.hydraulic
+    assert hy.time_to_first_slip_peak > mr.time_to_first_slip_peak
+    assert hy.slip_rms > mr.slip_rms
+    assert hy.stopping_distance > mr.stopping_distance
+
+
+def test_brake_comparison_equals_two_simulations(qc, bb_cmp) -> None:
+    c = make_controller("bang_bang", qc)
+    res = simulate(qc, c, road="asphalt_wet", speed=SPEED, brake="hydraulic")
+    assert bb_cmp.hydraulic.stopping_distance == res.metrics["stopping_distance"]
+    assert bb_cmp.hydraulic.slip_rms == res.metrics["slip_rms"]
+
+
+def test_brake_comparison_report_and_dict(bb_cmp) -> None:
+    text = bb_cmp.to_text()
+    for word in ("mr", "hydraulic", "dist [m]", "slip RMS", "t_peak", "20 ms", "10 ms"):
+        assert word in text
+    assert f"{bb_cmp.mr.stopping_distance:.2f}" in text
+    d = json.loads(json.dumps(bb_cmp.to_dict()))
+    assert d["mr"]["stopping_distance"] == pytest.approx(bb_cmp.mr.stopping_distance)
+    assert d["hydraulic"]["actuator_unit"] == "Pa" and "result" not in d["hydraulic"]
+
+
+def test_compare_brakes_accepts_a_built_controller(qc) -> None:
+    c = make_controller("rule_based", qc)
+    cmp = compare_brakes(qc, c, road="snow", speed=SPEED)
+    assert cmp.controller == "rule_based"
+    assert cmp.mr.lock_time == 0.0
+
+
+def test_compare_brakes_rejects_brake_and_options_with_a_controller(qc) -> None:
+    with pytest.raises(TypeError, match="brake"):
+        compare_brakes(qc, "none", road="snow", speed=SPEED, brake="mr")
+    c = make_controller("bang_bang", qc)
+    with pytest.raises(TypeError, match="options"):
+        compare_brakes(qc, c, speed=SPEED, controller_options={"hysteresis": 0.01})
+
+
+# --- compare_controllers -----------------------------------------------------------------------
+def test_controller_table_shape_and_lookup(table) -> None:
+    assert table.controllers == ("none", "bang_bang", "rule_based")
+    assert table.roads == ("asphalt_wet", "snow")
+    assert len(table.rows) == 6
+    eff = table.matrix()
+    assert eff.shape == (3, 2)
+    assert np.all((eff > 0) & (eff <= 1.0))
+    row = table.get("rule_based", "snow")
+    assert row.controller == "rule_based" and row.road == "snow"
+    assert eff[2, 1] == row.efficiency
+    with pytest.raises(KeyError, match="controllers none"):
+        table.get("pid", "snow")
+    with pytest.raises(KeyError, match="unknown quantity"):
+        table.matrix("bogus")
+
+
+def test_controller_table_physics(table) -> None:
+    """Without ABS the wheel locks and the stop is longest; both baselines beat it."""
+    lock = table.matrix("lock_time")
+    dist = table.matrix("stopping_distance")
+    assert np.all(lock[0] > 0.0) and np.all(lock[1:] == 0.0)
+    assert np.all(dist[1:] < dist[0])
+    ideal = table.matrix("ideal_distance")
+    np.testing.assert_allclose(ideal, np.broadcast_to(ideal[0], ideal.shape))  # per road
+    assert np.all(table.matrix("energy_closure_error") < 0.005)
+
+
+def test_controller_table_matches_a_direct_simulation(qc, table) -> None:
+    res = simulate(qc, make_controller("rule_based", qc), road="snow", speed=SPEED)
+    assert table.get("rule_based", "snow").stopping_distance == res.metrics["stopping_distance"]
+
+
+def test_controller_table_text_and_dict(table) -> None:
+    text = table.to_text()
+    assert "efficiency" in text and "rule_based" in text and "snow" in text
+    assert f"{table.get('bang_bang', 'snow').efficiency:.4f}" in text
+    d = json.loads(json.dumps(table.to_dict()))
+    assert d["controllers"] == list(table.controllers) and len(d["rows"]) == 6
+    assert "lock_time" in table.to_text("lock_time", ".3f")
+
+
+def test_compare_controllers_options_and_validation(qc) -> None:
+    t = compare_controllers(
+        qc,
+        ["bang_bang"],
+        roads=["asphalt_wet"],
+        speed=SPEED,
+        options={"bang_bang": {"hysteresis": 0.05}},
+        brake="hydraulic",
+    )
+    assert t.brake == "hydraulic" and t.rows[0].stopped
+    with pytest.raises(ValueError, match="at least one"):
+        compare_controllers(qc, [], roads=["snow"])
+    with pytest.raises(ValueError, match="distinct"):
+        compare_controllers(qc, ["none", "none"], roads=["snow"])
+    with pytest.raises(ValueError, match="not in names"):
+        compare_controllers(qc, ["none"], roads=["snow"], options={"pid": {}})
+
+
+# --- figures ------------------------------------------------------------------------------------
+def test_figures_are_built_from_results(bb_cmp, table) -> None:
+    fig = brake_comparison_figure(bb_cmp)
+    assert isinstance(fig, Figure) and len(fig.axes) == 3
+    slip_line = fig.axes[0].lines[0]
+    np.testing.assert_array_equal(slip_line.get_ydata(), bb_cmp.mr.result.slip[:, 0])
+    fig = efficiency_bars_figure(table)
+    heights = [p.get_height() for p in fig.axes[0].patches]
+    np.testing.assert_allclose(sorted(heights), sorted(table.matrix().ravel()))
+    fig = slip_traces_figure([bb_cmp.mr.result, bb_cmp.hydraulic.result], wheel="wheel")
+    assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 4  # slip + reference each
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels == ["bang_bang (mr)", "bang_bang (hydraulic)"]
+    with pytest.raises(ValueError, match="at least one"):
+        slip_traces_figure({})

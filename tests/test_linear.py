@@ -1,0 +1,490 @@
+"""Linearised wheel-slip models: analytic Jacobian against control.linearize, SPEC §5 numbers,
+the pole's sign change and 1/v scaling, linear against nonlinear, the motorcycle's load
+transfer, operating points and the errors for impossible ones."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import control
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from mrabs_ctrl.brake import field_torque, viscous_coefficient
+from mrabs_ctrl.design import G, check_design, load_design
+from mrabs_ctrl.linear import (
+    InfeasibleOperatingPointError,
+    LinearSlipModel,
+    OperatingPointError,
+    feasible_slips,
+    frozen_speed_plant,
+    linearize,
+    linearize_mimo,
+    slip_dynamics_coefficients,
+    slip_pole,
+)
+from mrabs_ctrl.tyre import get_road
+
+
+@pytest.fixture(scope="module")
+def qc():
+    return load_design("quarter_car")
+
+
+@pytest.fixture(scope="module")
+def mc():
+    return load_design("motorcycle")
+
+
+def with_viscosity(design, viscosity):
+    brakes = tuple(
+        dataclasses.replace(b, mr=dataclasses.replace(b.mr, viscosity=viscosity))
+        for b in design.brakes
+    )
+    return check_design(dataclasses.replace(design, brakes=brakes))
+
+
+@pytest.fixture(scope="module")
+def spec_corner(qc):
+    """SPEC §5's reference corner: m = 225 kg, J = 1 kg m^2, R = 0.3 m, Fz = m g, no drag."""
+    veh = qc.vehicle
+    wheel = dataclasses.replace(veh.wheels[0], radius=0.3, inertia=1.0)
+    d = dataclasses.replace(qc, vehicle=dataclasses.replace(veh, mass=225.0, wheels=(wheel,)))
+    return with_viscosity(check_design(d), 0.0)
+
+
+def with_cg_height(design, h):
+    geo = dataclasses.replace(design.vehicle.geometry, cg_height=h)
+    return check_design(
+        dataclasses.replace(design, vehicle=dataclasses.replace(design.vehicle, geometry=geo))
+    )
+
+
+def numeric_jacobian(design, model, **kw):
+    """control.linearize of the frozen-speed nlsys, as a central difference: the mean of two
+    calls with eps = +-1e-6 (python-control's forward difference at its default eps = 1e-6
+    is off by ~1e-5 relative near the peak, from mu'')."""
+    sys = frozen_speed_plant(design, speed=model.speed, road=model.road, **kw)
+    op = model.operating_point
+    x0, u0 = [model.slip, op.actuator_state], [op.current]
+    lp = control.linearize(sys, x0, u0, eps=1e-6)
+    lm = control.linearize(sys, x0, u0, eps=-1e-6)
+    return control.ss(
+        *(
+            (np.asarray(p) + np.asarray(m)) / 2
+            for p, m in zip((lp.A, lp.B, lp.C, lp.D), (lm.A, lm.B, lm.C, lm.D), strict=True)
+        )
+    )
+
+
+# ---------------------------------------------------------------- analytic = control.linearize
+
+ROADS_QC = ("asphalt_dry", "asphalt_wet", "concrete_dry", "cobblestone_dry", "snow")
+SPEEDS_QC = (5.0, 15.0, 40.0)
+
+
+@pytest.mark.parametrize("road", ROADS_QC)
+def test_analytic_jacobian_equals_control_linearize(qc, road):
+    """30 operating points (5 roads x 3 speeds x slips either side of the peak)."""
+    peak = get_road(road).peak_slip
+    n = 0
+    for v in SPEEDS_QC:
+        for lam in (0.5 * peak, 1.6 * peak):
+            m = linearize(qc, speed=v, slip=lam, road=road, resistances=False)
+            assert m.method == "analytic"
+            lin = numeric_jacobian(qc, m, resistances=False)
+            A, B, C = (np.asarray(x) for x in (m.plant.A, m.plant.B, m.plant.C))
+            np.testing.assert_allclose(lin.A, A, rtol=1e-6, atol=1e-9 * np.abs(A).max())
+            np.testing.assert_allclose(lin.B, B, rtol=1e-6, atol=0)
+            np.testing.assert_allclose(lin.C, C, rtol=1e-6, atol=1e-9 * np.abs(C).max())
+            assert abs(lin.A[0, 0] - m.slip_pole) <= 1e-6 * abs(m.slip_pole)
+            n += 1
+    assert n == 6
+
+
+def test_analytic_jacobian_includes_resistances(qc):
+    """With rolling resistance and drag on, the analytic a (with d0/v) still matches."""
+    for v, lam in ((8.0, 0.06), (35.0, 0.25)):
+        m = linearize(qc, speed=v, slip=lam)
+        lin = numeric_jacobian(qc, m)
+        np.testing.assert_allclose(lin.A, m.plant.A, rtol=1e-6, atol=1e-9 * 50)
+        off = linearize(qc, speed=v, slip=lam, resistances=False)
+        assert m.slip_pole != off.slip_pole  # resistances do enter
+
+
+def test_numerical_method_equals_analytic(qc):
+    for drive_road, lam in (("asphalt_dry", 0.08), ("asphalt_wet", 0.3), ("snow", 0.03)):
+        a = linearize(qc, speed=20.0, slip=lam, road=drive_road)
+        n = linearize(qc, speed=20.0, slip=lam, road=drive_road, method="numerical")
+        assert n.method == "numerical"
+        np.testing.assert_allclose(n.plant.A, a.plant.A, rtol=1e-7, atol=1e-9)
+        np.testing.assert_allclose(n.plant.B, a.plant.B, rtol=1e-7)
+        np.testing.assert_allclose(n.plant.C, a.plant.C, rtol=1e-7, atol=1e-7)
+        assert n.slip_gain == pytest.approx(a.slip_gain, rel=1e-7)
+
+
+def test_hydraulic_and_voltage_drive(qc):
+    """Other actuators: pressure state (hydraulic lag) and the voltage-driven coil's
+    closed current loop tau = L / (R_c + K)."""
+    h = linearize(qc, speed=20.0, slip=0.1, brake="hydraulic")
+    hn = linearize(qc, speed=20.0, slip=0.1, brake="hydraulic", method="numerical")
+    assert h.plant.state_labels == ["slip", "p"]
+    assert h.time_constant == qc.brakes[0].hydraulic.lag
+    np.testing.assert_allclose(hn.plant.A, h.plant.A, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(hn.plant.B, h.plant.B, rtol=1e-6)
+    assert h.operating_point.viscous_torque == 0.0
+    # static gains: the same torque per current command as the MR model's field part
+    assert h.operating_point.brake_torque == pytest.approx(
+        h.operating_point.field_torque, rel=1e-12
+    )
+    coil = dataclasses.replace(qc.brakes[0].mr.coil, drive="voltage", loop_gain=8.0)
+    wb = dataclasses.replace(qc.brakes[0], mr=dataclasses.replace(qc.brakes[0].mr, coil=coil))
+    vd = check_design(dataclasses.replace(qc, brakes=(wb,)))
+    m = linearize(vd, speed=20.0, slip=0.1)
+    tau = coil.inductance / (coil.resistance + coil.loop_gain)
+    assert m.time_constant == pytest.approx(tau, rel=1e-12)
+    assert m.plant.A[1, 1] == pytest.approx(-1.0 / tau, rel=1e-12)
+    lin = numeric_jacobian(vd, m)
+    np.testing.assert_allclose(lin.A, m.plant.A, rtol=1e-6, atol=1e-9 * 300)
+    np.testing.assert_allclose(lin.B, m.plant.B, rtol=1e-6)
+
+
+# ---------------------------------------------------------------- SPEC §5 physics
+
+
+def test_spec_reference_poles(spec_corner):
+    """SPEC §5: about -46 1/s at lam0 = 0.1 and +11 1/s at 0.3, 10 m/s, dry asphalt."""
+    assert spec_corner.vehicle.mass == 225.0
+    assert viscous_coefficient(spec_corner.brakes[0].mr) == 0.0
+    lo = linearize(spec_corner, speed=10.0, slip=0.1, road="asphalt_dry", resistances=False)
+    hi = linearize(spec_corner, speed=10.0, slip=0.3, road="asphalt_dry", resistances=False)
+    assert lo.slip_pole == pytest.approx(-46.0, abs=1.0)
+    assert hi.slip_pole == pytest.approx(11.0, abs=1.0)
+    assert lo.slip_gain == pytest.approx(0.3 / (1.0 * 10.0), rel=1e-12)
+    assert lo.operating_point.wheel_load == pytest.approx(225.0 * G, rel=1e-12)
+    # the SPEC formula written out
+    rd = get_road("asphalt_dry")
+    fz = 225.0 * G
+    for m in (lo, hi):
+        lam = m.slip
+        a = -(fz / 10.0) * ((0.09 + (1 - lam) / 225.0) * rd.mu_slope(lam) - rd.mu(lam) / 225.0)
+        assert m.slip_pole == pytest.approx(float(a), rel=1e-12)
+
+
+@pytest.mark.parametrize("road", ("asphalt_dry", "asphalt_wet", "concrete_dry", "snow"))
+def test_slip_pole_changes_sign_at_friction_peak(spec_corner, road):
+    rd = get_road(road)
+    peak = rd.peak_slip
+    for v in (5.0, 20.0, 40.0):
+        below = slip_pole(spec_corner, speed=v, slip=peak - 0.01, road=road, resistances=False)
+        above = slip_pole(spec_corner, speed=v, slip=peak + 0.01, road=road, resistances=False)
+        assert below < 0.0 < above
+    # exactly: a = 0 where mu' = mu / (m R^2 / J + 1 - lam), a little below the peak
+    m, r2j = 225.0, 0.09
+    lam0 = brentq(lambda x: rd.mu_slope(x) - rd.mu(x) / (m * r2j + 1.0 - x), 0.5 * peak, peak)
+    assert lam0 < peak
+    assert peak - lam0 < 0.01
+    assert slip_pole(spec_corner, speed=10.0, slip=lam0, road=road, resistances=False) == (
+        pytest.approx(0.0, abs=1e-9)
+    )
+
+
+def test_pole_times_speed_is_constant(spec_corner, qc):
+    """a ~ 1/v (resistances off): a v constant across 5-40 m/s; with the viscous drag,
+    (a + c/J) v is."""
+    speeds = np.array([5.0, 10.0, 20.0, 30.0, 40.0])
+    for lam in (0.05, 0.1, 0.25, 0.4):
+        av = np.array(
+            [
+                v * linearize(spec_corner, speed=v, slip=lam, resistances=False).slip_pole
+                for v in speeds
+            ]
+        )
+        assert np.ptp(av) <= 0.01 * np.abs(av).mean()
+        assert np.ptp(av) <= 1e-9 * np.abs(av).mean()  # in fact exactly
+    c_j = viscous_coefficient(qc.brakes[0].mr) / qc.vehicle.wheels[0].inertia
+    assert c_j > 0.1
+    av = np.array(
+        [(linearize(qc, speed=v, slip=0.1, resistances=False).slip_pole + c_j) * v for v in speeds]
+    )
+    assert np.ptp(av) <= 1e-9 * np.abs(av).mean()
+
+
+def test_linear_matches_nonlinear_for_small_steps(qc):
+    """A current step of -1 % of the operating current below the peak: the linear model's
+    slip deviation matches the nonlinear frozen-speed plant (plant_rhs) within 2 % of its
+    peak over 0.2 s; the mismatch is second order (halves with the step)."""
+    T = np.linspace(0.0, 0.2, 201)
+    errors = {}
+    for v, lam, frac in (
+        (20.0, 0.05, 0.01),
+        (10.0, 0.03, 0.01),
+        (20.0, 0.1, 0.01),
+        (20.0, 0.1, 0.005),
+    ):
+        m = linearize(qc, speed=v, slip=lam, resistances=False)
+        op = m.operating_point
+        du = -frac * op.current
+        sys = frozen_speed_plant(qc, speed=v, resistances=False)
+        nl = control.input_output_response(
+            sys,
+            T,
+            np.full_like(T, op.current + du),
+            X0=[lam, op.current],
+            solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-13},
+        )
+        li = control.forced_response(m.plant, T, np.full_like(T, du))
+        d_nl = nl.outputs[0] - lam
+        d_li = li.outputs[0]
+        assert np.abs(d_li).max() > 1e-4  # a visible response
+        errors[(v, lam, frac)] = np.abs(d_nl - d_li).max() / np.abs(d_li).max()
+    assert errors[(20.0, 0.05, 0.01)] < 0.02
+    assert errors[(10.0, 0.03, 0.01)] < 0.02
+    # near the peak the curvature is larger (about 3.5 %), but it is a tangent: halve the
+    # step, halve the error
+    ratio = errors[(20.0, 0.1, 0.01)] / errors[(20.0, 0.1, 0.005)]
+    assert ratio == pytest.approx(2.0, rel=0.1)
+
+
+# ---------------------------------------------------------------- motorcycle
+
+
+def test_motorcycle_without_load_transfer_equals_single_corner(mc):
+    """CG height 0: the numerical front model is the analytic corner with the static front
+    load and the *total* mass; with the rear at zero slip the deceleration is mu_f Fzf / m
+    (SPEC §5's formula exactly), with the rear braked too it is the body deceleration."""
+    flat = with_viscosity(with_cg_height(mc, 0.0), mc.brakes[0].mr.viscosity)
+    geo = flat.vehicle.geometry
+    m_tot = flat.vehicle.mass
+    fzf = m_tot * G * geo.cg_to_rear / geo.wheelbase
+    wheel = flat.vehicle.wheels[0]
+    c = viscous_coefficient(flat.brakes[0].mr)
+    for v, lam, other in ((10.0, 0.08, 0.0), (25.0, 0.3, 0.0), (15.0, 0.1, None)):
+        mod = linearize(flat, "front", speed=v, slip=lam, resistances=False, other_slip=other)
+        op = mod.operating_point
+        assert mod.method == "numerical"
+        assert op.wheel_load == pytest.approx(fzf, rel=1e-12)
+        rd = get_road(flat.default_road)
+        a, b = slip_dynamics_coefficients(
+            wheel_load=fzf,
+            mass=m_tot,
+            radius=wheel.radius,
+            inertia=wheel.inertia,
+            mu=float(rd.mu(lam)),
+            mu_slope=float(rd.mu_slope(lam)),
+            speed=v,
+            slip=lam,
+            deceleration=None if other == 0.0 else op.deceleration,
+            viscous_coefficient=c,
+        )
+        if other == 0.0:
+            assert op.deceleration == pytest.approx(float(rd.mu(lam)) * fzf / m_tot, rel=1e-12)
+        assert mod.slip_pole == pytest.approx(a, rel=1e-6)
+        assert mod.slip_gain == pytest.approx(b, rel=1e-6)
+        k, tau = op.brake_gain, mod.time_constant
+        A = np.array([[a, b * k], [0.0, -1.0 / tau]])
+        B = np.array([[0.0], [1.0 / tau]])
+        C = np.array(
+            [
+                [1.0, 0.0],
+                [
+                    -(wheel.radius**2 * fzf * op.mu_slope + c * v) / wheel.inertia,
+                    wheel.radius * k / wheel.inertia,
+                ],
+            ]
+        )
+        np.testing.assert_allclose(mod.plant.A, A, rtol=1e-6, atol=1e-9 * np.abs(A).max())
+        np.testing.assert_allclose(mod.plant.B, B, rtol=1e-6)
+        np.testing.assert_allclose(mod.plant.C, C, rtol=1e-6, atol=1e-9 * np.abs(C).max())
+
+
+def test_motorcycle_load_transfer_matches_hand_derivation(mc):
+    """With CG height: the front pole has the load-transfer term. Wet asphalt, both wheels at
+    slip 0.08 (no lift). d = g (mu_f b + mu_r a)/L / (1 - (mu_f - mu_r) h/L),
+    Fzf = m g b/L + m d h/L, and
+    a = -(R^2/(J v))(mu_f' Fzf + mu_f dFzf/dlam) - c/J + d/v - (1-lam)/v dd/dlam."""
+    v, lam = 20.0, 0.08
+    mod = linearize(mc, speed=v, slip=lam, road="asphalt_wet", resistances=False)
+    op = mod.operating_point
+    assert not op.rear_lifted
+    geo, m = mc.vehicle.geometry, mc.vehicle.mass
+    L, a_, b_, h = geo.wheelbase, geo.cg_to_front, geo.cg_to_rear, geo.cg_height
+    rd = get_road("asphalt_wet")
+    mu, dmu = float(rd.mu(lam)), float(rd.mu_slope(lam))
+    den = 1.0 - (mu - mu) * h / L
+    d = G * (mu * b_ + mu * a_) / L / den
+    fzf = m * G * b_ / L + m * d * h / L
+    dd = dmu * (G * b_ / L + d * h / L) / den
+    dfzf = m * h / L * dd
+    wh = mc.vehicle.wheels[0]
+    c = viscous_coefficient(mc.brakes[0].mr)
+    a = (
+        -(wh.radius**2 / (wh.inertia * v)) * (dmu * fzf + mu * dfzf)
+        - c / wh.inertia
+        + d / v
+        - (1.0 - lam) / v * dd
+    )
+    assert op.wheel_load == pytest.approx(fzf, rel=1e-12)
+    assert op.deceleration == pytest.approx(d, rel=1e-12)
+    assert mod.slip_pole == pytest.approx(a, rel=1e-6)
+    # the load transfer matters: the single-corner formula with Fzf is off by > 5 %
+    a_corner, _ = slip_dynamics_coefficients(
+        wheel_load=fzf,
+        mass=m,
+        radius=wh.radius,
+        inertia=wh.inertia,
+        mu=mu,
+        mu_slope=dmu,
+        speed=v,
+        slip=lam,
+        deceleration=d,
+        viscous_coefficient=c,
+    )
+    assert abs(a_corner - a) > 0.05 * abs(a)
+
+
+def test_mimo_couples_wheels_and_contains_the_siso_channel(mc):
+    v, lam = 20.0, 0.08
+    mimo = linearize_mimo(mc, speed=v, slips=lam, road="asphalt_wet")
+    assert mimo.plant.state_labels == ["slip_front", "slip_rear", "i_front", "i_rear"]
+    assert mimo.plant.input_labels == ["i_cmd_front", "i_cmd_rear"]
+    A = np.asarray(mimo.plant.A)
+    assert abs(A[0, 1]) > 1e-3 * abs(A[0, 0])  # rear slip moves the front load
+    assert abs(A[1, 0]) > 1e-3 * abs(A[1, 1])
+    for w, name in enumerate(("front", "rear")):
+        s = linearize(mc, name, speed=v, slip=lam, road="asphalt_wet")
+        idx = [w, 2 + w]
+        np.testing.assert_allclose(s.plant.A, A[np.ix_(idx, idx)], rtol=1e-12)
+        np.testing.assert_allclose(s.plant.B, np.asarray(mimo.plant.B)[np.ix_(idx, [w])])
+        assert mimo.operating_points[w] == s.operating_point
+    # the numerical Jacobian is control.linearize of frozen_speed_plant
+    sys = frozen_speed_plant(mc, speed=v, road="asphalt_wet")
+    ops = mimo.operating_points
+    lin = control.linearize(
+        sys,
+        [lam, lam, ops[0].current, ops[1].current],
+        [ops[0].current, ops[1].current],
+        eps=1e-9,
+    )
+    np.testing.assert_allclose(lin.A, A, rtol=1e-5, atol=1e-6 * np.abs(A).max())
+
+
+def test_rear_lift_is_reported(mc):
+    """Dry asphalt, both wheels at 0.12 slip: about 1.2 g, above g a / h; flagged, front
+    carries the weight."""
+    m = linearize(mc, speed=20.0, slip=0.12)
+    op = m.operating_point
+    assert op.rear_lifted
+    assert op.wheel_load == pytest.approx(mc.vehicle.mass * G, rel=1e-12)
+    rear = linearize(mc, "rear", speed=20.0, slip=0.12)
+    assert rear.operating_point.wheel_load == 0.0
+    assert rear.slip_pole > 0.0  # an unloaded braked wheel has no restoring tyre force
+    wet = linearize(mc, speed=20.0, slip=0.12, road="asphalt_wet")
+    assert not wet.operating_point.rear_lifted
+
+
+# ---------------------------------------------------------------- operating point, model shape
+
+
+def test_operating_point_is_an_equilibrium(qc):
+    m = linearize(qc, speed=25.0, slip=0.12)
+    op = m.operating_point
+    wheel, mr = qc.vehicle.wheels[0], qc.brakes[0].mr
+    rd = get_road(qc.default_road)
+    assert op.mu == pytest.approx(float(rd.mu(0.12)), rel=1e-14)
+    assert op.mu_slope == pytest.approx(float(rd.mu_slope(0.12)), rel=1e-14)
+    assert op.omega == pytest.approx(0.88 * 25.0 / wheel.radius, rel=1e-14)
+    # T_b = R Fx + J (1 - lam) d / R, split into field + viscous parts
+    fx = op.mu * op.wheel_load
+    assert op.brake_torque == pytest.approx(
+        wheel.radius * fx + wheel.inertia * 0.88 * op.deceleration / wheel.radius, rel=1e-12
+    )
+    assert op.viscous_torque == pytest.approx(viscous_coefficient(mr) * op.omega, rel=1e-12)
+    assert float(field_torque(mr, op.current)) == pytest.approx(op.field_torque, rel=1e-10)
+    h = 1e-6
+    fd = (field_torque(mr, op.current + h) - field_torque(mr, op.current - h)) / (2 * h)
+    assert op.brake_gain == pytest.approx(float(fd), rel=1e-6)
+    sys = frozen_speed_plant(qc, speed=25.0)
+    dx = sys._rhs(0.0, np.array([0.12, op.current]), np.array([op.current]))
+    assert np.abs(dx).max() < 1e-9
+
+
+def test_signals_tf_and_dc_gain(qc):
+    m = linearize(qc, speed=20.0, slip=0.1)
+    assert isinstance(m, LinearSlipModel)
+    p = m.plant
+    assert p.input_labels == ["i_cmd"]
+    assert p.state_labels == ["slip", "i"]
+    assert p.output_labels == ["slip", "wheel_decel"]
+    a, b, k, tau = m.slip_pole, m.slip_gain, m.operating_point.brake_gain, m.time_constant
+    assert tau == pytest.approx(qc.brakes[0].mr.coil.time_constant)
+    s = 1j * np.array([0.5, 5.0, 50.0, 500.0])
+    expected = b * k / ((s - a) * (tau * s + 1.0))
+    np.testing.assert_allclose(m.tf(s), expected, rtol=1e-10)
+    assert m.dc_gain == pytest.approx(-b * k / a, rel=1e-10)
+    assert float(np.real(control.dcgain(m.tf))) == pytest.approx(m.dc_gain, rel=1e-10)
+    np.testing.assert_allclose(np.sort(m.poles.real), np.sort([a, -1.0 / tau]), rtol=1e-10)
+
+
+def test_pade_delay(qc):
+    base = linearize(qc, speed=20.0, slip=0.1)
+    for order in (1, 3):
+        m = linearize(qc, speed=20.0, slip=0.1, delay=0.01, delay_order=order)
+        assert m.plant.state_labels == ["slip", "i"] + [f"delay_{k + 1}" for k in range(order)]
+        assert (m.delay, m.delay_order) == (0.01, order)
+        assert m.dc_gain == pytest.approx(base.dc_gain, rel=1e-9)
+        w = np.array([1.0, 10.0, 30.0])
+        ratio = m.tf(1j * w) / base.tf(1j * w)
+        tol = 1e-3 if order == 3 else 2e-2
+        np.testing.assert_allclose(ratio, np.exp(-1j * w * 0.01), atol=tol)
+
+
+def test_feasible_slips_and_current_limit(qc):
+    weak_coil = dataclasses.replace(qc.brakes[0].mr.coil, i_max=1.0)
+    wb = dataclasses.replace(qc.brakes[0], mr=dataclasses.replace(qc.brakes[0].mr, coil=weak_coil))
+    weak = check_design(dataclasses.replace(qc, brakes=(wb,)))
+    spans = feasible_slips(weak, speed=20.0)
+    assert spans, "a weak brake still holds small slips"
+    lo, hi = spans[0]
+    assert 0.0 < lo < 0.01 and hi < 0.1
+    linearize(weak, speed=20.0, slip=0.5 * (lo + hi))
+    with pytest.raises(InfeasibleOperatingPointError, match=r"I_max = 1 A.*about"):
+        linearize(weak, speed=20.0, slip=0.15)
+    full = feasible_slips(qc, speed=20.0)
+    assert len(full) == 1 and full[0][1] > 0.99
+
+
+@pytest.mark.parametrize(
+    ("kw", "pattern"),
+    [
+        ({"speed": 20.0, "slip": 1.5}, r"slip = 1.5 is not allowed.*\(0, 1\)"),
+        ({"speed": 20.0, "slip": 0.0}, r"\(0, 1\)"),
+        ({"speed": 20.0, "slip": -0.1}, r"\(0, 1\)"),
+        ({"speed": 20.0, "slip": math.nan}, "finite"),
+        ({"speed": -3.0, "slip": 0.1}, r"speed = -3 m/s is not allowed.*> 0.1 m/s"),
+        ({"speed": 0.0, "slip": 0.1}, "> 0.1 m/s"),
+        ({"speed": math.inf, "slip": 0.1}, "finite"),
+        ({"speed": 40.0, "slip": 1e-4}, r"viscous drag.*slips this brake can hold"),
+        ({"speed": 20.0, "slip": 0.1, "delay": 0.01}, "delay_order"),
+        ({"speed": 20.0, "slip": 0.1, "delay": -0.01, "delay_order": 1}, "delay"),
+    ],
+)
+def test_impossible_operating_points(qc, kw, pattern):
+    with pytest.raises(OperatingPointError, match=pattern):
+        linearize(qc, **kw)
+
+
+def test_bad_names(qc, mc):
+    assert issubclass(OperatingPointError, ValueError)
+    with pytest.raises(ValueError, match="unknown wheel 'middle'"):
+        linearize(mc, "middle", speed=20.0, slip=0.1)
+    with pytest.raises(ValueError, match="unknown road"):
+        linearize(qc, speed=20.0, slip=0.1, road="mud")
+    with pytest.raises(ValueError, match="method"):
+        linearize(qc, speed=20.0, slip=0.1, method="guess")
+    with pytest.raises(ValueError, match="single corner"):
+        linearize(mc, speed=20.0, slip=0.1, method="analytic")
+    with pytest.raises(OperatingPointError, match="one slip or 2"):
+        linearize_mimo(mc, speed=20.0, slips=[0.1, 0.1, 0.1])
