@@ -141,7 +141,7 @@ def pack_brake(wb: WheelBrake, kind: str = "mr") -> np.ndarray:
     return p
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def yield_stress_kernel(bp: np.ndarray, w: int, h_field: float) -> float:
     """Yield stress ``tau_y(H)`` [Pa] of wheel ``w``'s brake (row of ``bp``) at field ``H`` [A/m].
 
@@ -155,13 +155,13 @@ def yield_stress_kernel(bp: np.ndarray, w: int, h_field: float) -> float:
     return bp[w, BP_K] * (1.0 - 2.0 / (math.exp(2.0 * bp[w, BP_BETA] * h_field) + 1.0))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def mr_field_torque_kernel(bp: np.ndarray, w: int, current: float) -> float:
     """MR field torque ``T_H(i)`` [N m] (the yield torque) at coil current ``i`` [A]."""
     return bp[w, BP_KH] * yield_stress_kernel(bp, w, bp[w, BP_HPERA] * current)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def field_torque_kernel(bp: np.ndarray, w: int, a: float) -> float:
     """Yield torque [N m] of the active brake at actuator state ``a``.
 
@@ -211,7 +211,7 @@ def equivalent_current(bp: np.ndarray, w: int, a: float) -> float:
     return 0.5 * (lo + hi)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def actuator_rate(bp: np.ndarray, w: int, a: float, u: float) -> float:
     """Time derivative of the actuator state.
 

@@ -69,7 +69,7 @@ def _mu_other(model: int, p: np.ndarray, lam: float) -> float:
     return y0 + (y1 - y0) * (lam - x0) / (x1 - x0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def mu_kernel(model: int, p: np.ndarray, lam: float, v: float) -> float:
     """Friction coefficient ``mu(lam, v)`` [-], odd in slip.
 

@@ -110,7 +110,7 @@ def slip_kernel(v: float, omega: float, radius: float, v_eps: float) -> float:
     return (v - omega * radius) / max(v, v_eps)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def resistance_force(vp: np.ndarray, v: float) -> float:
     """Rolling + aerodynamic resistance [N] (not the grade), Wong's ``f_r(V)``."""
     vk = max(v, 0.0) * KMH_PER_MS / 100.0
