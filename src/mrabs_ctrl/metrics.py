@@ -34,6 +34,8 @@ BAND_HIGH = 45.0 / 3.6
 """Upper speed of the adhesion-utilisation band, 45 km/h [m/s]."""
 BAND_LOW = 15.0 / 3.6
 """Lower speed of the adhesion-utilisation band, 15 km/h [m/s]."""
+PEAK_DROP = 0.1
+"""A slip maximum counts as a peak once the slip has fallen this fraction of its reference."""
 _IDEAL_STEPS = 4000
 
 
@@ -109,6 +111,29 @@ def _crossing_time(t: np.ndarray, v: np.ndarray, level: float) -> float:
     return float(t[k - 1] + (t[k] - t[k - 1]) * (v0 - level) / (v0 - v1))
 
 
+def _first_rise_and_peak(t: np.ndarray, lam: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
+    """Slip rise time and time of the first slip peak of one wheel [s].
+
+    Rise: first sample with ``slip >= 0.9 ref``. First peak: the first local maximum above
+    half the reference after which the slip falls by at least ``PEAK_DROP * ref`` before it
+    rises above that maximum again (a real overshoot, not a ripple); NaN when the slip
+    approaches its reference without one.
+    """
+    hit = np.nonzero(lam >= 0.9 * ref)[0]
+    t_rise = float(t[hit[0]]) if hit.size else math.nan
+    above = np.nonzero(lam >= 0.5 * ref)[0]
+    if not above.size:
+        return t_rise, math.nan
+    k = int(above[0])
+    seg = lam[k:]
+    running_max = np.maximum.accumulate(seg)
+    fell = np.nonzero(running_max - seg >= PEAK_DROP * ref[k:])[0]
+    if not fell.size:
+        return t_rise, math.nan
+    j = int(fell[0])
+    return t_rise, float(t[k + int(np.argmax(seg[: j + 1]))])
+
+
 def _rising_edges(flag: np.ndarray) -> int:
     f = flag.astype(np.int8)
     return int(np.count_nonzero(np.diff(f) == 1) + (1 if f.size and f[0] else 0))
@@ -137,7 +162,9 @@ def compute_metrics(
         ``peak_current`` [A], ``rms_current`` [A], ``coil_energy`` [J], ``current_tv`` [A]
         (total variation of the command: chatter), ``rear_lift_time`` [s],
         ``min_rear_load`` [N] (NaN for the quarter car), ``energy_closure_error`` [-],
-        ``time_to_first_slip_peak`` [s], and ``per_wheel`` → name → the per-wheel subset.
+        ``slip_rise_time`` [s] (first slip >= 0.9 of its reference),
+        ``time_to_first_slip_peak`` [s] (first real overshoot peak, NaN if none), and
+        ``per_wheel`` → name → the per-wheel subset.
     """
     n = plant.n_wheels
     dt_rec = scenario.sample_time * scenario.record_every
@@ -164,14 +191,7 @@ def compute_metrics(
         up = (lam[1:] > res["slip_ref"][1:, w]) & (lam[:-1] <= res["slip_ref"][:-1, w])
         up &= active[1:]
         ref_w = res["slip_ref"][:, w]
-        hit = np.nonzero(lam >= ref_w)[0]
-        if hit.size:
-            k0 = int(hit[0])
-            after = lam[k0:]
-            dec = np.nonzero(np.diff(after) < 0)[0]
-            t_peak = float(t[k0 + dec[0]]) if dec.size else math.nan
-        else:
-            t_peak = math.nan
+        t_rise, t_peak = _first_rise_and_peak(t, lam, ref_w)
         per_wheel[name] = {
             "slip_rms": float(np.sqrt(np.mean(e**2))) if e.size else math.nan,
             "slip_iae": float(np.sum(np.abs(e)) * dt_rec),
@@ -184,6 +204,7 @@ def compute_metrics(
             "rms_current": float(np.sqrt(np.mean(cur**2))) if is_mr else math.nan,
             "coil_energy": float(r_c * np.sum(cur**2) * dt_rec) if is_mr else 0.0,
             "current_tv": float(np.sum(np.abs(np.diff(cmd)))),
+            "slip_rise_time": t_rise,
             "time_to_first_slip_peak": t_peak,
         }
 
@@ -221,6 +242,7 @@ def compute_metrics(
         "rms_current": worst("rms_current"),
         "coil_energy": float(sum(pw["coil_energy"] for pw in per_wheel.values())),
         "current_tv": worst("current_tv"),
+        "slip_rise_time": worst("slip_rise_time"),
         "time_to_first_slip_peak": worst("time_to_first_slip_peak", min),
         "rear_lift_time": float(np.count_nonzero(lift) * dt_rec) if n > 1 else 0.0,
         "min_rear_load": float(np.min(res["rear_load_balance"])) if n > 1 else math.nan,
