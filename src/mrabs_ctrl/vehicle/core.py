@@ -3,7 +3,7 @@
 One right-hand side serves the quarter car (one wheel, ``Fz = m g``) and the motorcycle
 (two wheels, quasi-static load transfer solved in closed form, rear-lift detection). The
 same kernels are called by the compiled simulator and wrapped by python-control
-(:func:`mrabs_ctrl.linear.make_plant`), so there is no second copy of the equations.
+(:func:`mrabs_ctrl.iosys.make_plant`), so there is no second copy of the equations.
 
 State layout of :func:`plant_rhs` (``n`` wheels)::
 

@@ -1,0 +1,250 @@
+"""Equilibria at frozen speed: the brake torque, current and gains that hold a slip.
+
+``dlam/dt = 0`` fixes the brake torque; the MR field torque law gives the current. Slips the
+brake cannot hold (less than the viscous drag, more than ``T_H(I_max)``) raise
+:class:`~mrabs_ctrl.linear.model.InfeasibleOperatingPointError` naming the slips that can be
+held (:func:`feasible_slips`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..brake import (
+    BP_BETA,
+    BP_CVISC,
+    BP_DRIVE,
+    BP_HLAG,
+    BP_HPERA,
+    BP_IMAX,
+    BP_K,
+    BP_KH,
+    BP_KLOOP,
+    BP_KP,
+    BP_L,
+    BP_LAW,
+    BP_PMAX,
+    BP_RC,
+    BP_TAUMAX,
+    BP_TYPE,
+    HYDRAULIC,
+    mr_field_torque_kernel,
+)
+from ..design.params import Design
+from ..tyre import Road
+from ..vehicle.core import AUX_FX, AUX_FZ, AUX_LIFT, AUX_MU, WP_J, WP_R
+from ..vehicle.plant import PlantParams
+from .checks import _check_other_slip, _check_speed, _wheel_index
+from .frozen import _actuator_scale, _evaluate, _plant_params
+from .model import InfeasibleOperatingPointError, OperatingPoint, OperatingPointError
+
+_FEASIBLE_GRID = np.unique(
+    np.concatenate((np.geomspace(1e-4, 0.05, 60), np.linspace(0.05, 0.999, 381)))
+)
+"""Slip grid of the feasibility scan [-]: geometric below 0.05 (the viscous-drag limit is
+small), spacing 0.0025 above."""
+
+
+def _slips_of(pp: PlantParams, w: int, slip: float, other_slip: float | None) -> np.ndarray:
+    lam = np.full(pp.n_wheels, slip)
+    if other_slip is not None:
+        for k in range(pp.n_wheels):
+            if k != w:
+                lam[k] = other_slip
+    return lam
+
+
+def _max_field_torque(pp: PlantParams, w: int) -> float:
+    """Largest brake torque the actuator can make (field part) [N m]."""
+    t_max = mr_field_torque_kernel(pp.bp, w, pp.bp[w, BP_IMAX])
+    if pp.bp[w, BP_TYPE] == HYDRAULIC:
+        t_max = min(t_max, pp.bp[w, BP_KP] * pp.bp[w, BP_PMAX])
+    return float(t_max)
+
+
+def _required(pp: PlantParams, v: float, lam: np.ndarray) -> dict[str, np.ndarray]:
+    """Brake torques holding the slips ``lam`` (every wheel) at speed ``v``.
+
+    ``dlam/dt = 0`` needs ``domega/dt = -(1 - lam) d / R``, so ``T_b = R Fx + J (1-lam) d / R``
+    (``Fx`` and ``d`` do not depend on the brake torque while the wheels turn).
+    """
+    n = pp.n_wheels
+    _, _, _, aux, d = _evaluate(pp, v, lam, np.zeros(n), np.zeros(n))
+    radius, inertia = pp.wp[:, WP_R], pp.wp[:, WP_J]
+    omega = (1.0 - lam) * v / radius
+    t_b = radius * aux[:, AUX_FX] + inertia * (1.0 - lam) * d / radius
+    t_visc = pp.bp[:, BP_CVISC] * omega
+    return {
+        "t_b": t_b,
+        "t_visc": t_visc,
+        "t_field": t_b - t_visc,
+        "omega": omega,
+        "fz": aux[:, AUX_FZ].copy(),
+        "mu": aux[:, AUX_MU].copy(),
+        "lifted": aux[:, AUX_LIFT] > 0.5,
+        "d": np.full(n, d),
+    }
+
+
+def _field_torque_slope(pp: PlantParams, w: int, current: float) -> float:
+    """``dT_H/di`` of the MR field torque [N m/A] (analytic derivative of the yield law)."""
+    bp = pp.bp
+    hpa = bp[w, BP_HPERA]
+    h = hpa * current
+    if h <= 0.0:
+        return 0.0
+    if bp[w, BP_LAW] == 0:  # power law min(k H^beta, tau_max)
+        k, beta = bp[w, BP_K], bp[w, BP_BETA]
+        if k * h**beta >= bp[w, BP_TAUMAX]:
+            return 0.0
+        return float(bp[w, BP_KH] * k * beta * h ** (beta - 1.0) * hpa)
+    th = math.tanh(bp[w, BP_BETA] * h)  # Carlson: K_sat tanh(c H)
+    return float(bp[w, BP_KH] * bp[w, BP_K] * bp[w, BP_BETA] * hpa * (1.0 - th * th))
+
+
+def _time_constant(pp: PlantParams, w: int) -> float:
+    """Actuator lag [s]: ``L/R_c`` (current drive), ``L/(R_c + K)`` (voltage), hydraulic lag."""
+    bp = pp.bp
+    if bp[w, BP_TYPE] == HYDRAULIC:
+        return float(bp[w, BP_HLAG])
+    if bp[w, BP_DRIVE] == 0:
+        return float(bp[w, BP_L] / bp[w, BP_RC])
+    return float(bp[w, BP_L] / (bp[w, BP_RC] + bp[w, BP_KLOOP]))
+
+
+def _intervals_text(pp: PlantParams, w: int, v: float, other_slip: float | None) -> str:
+    found = _feasible_slips_pp(pp, w, v, other_slip)
+    if not found:
+        return "no slip in (0, 1) can be held at this speed"
+    parts = [f"{a:.3g}–{b:.3g}" for a, b in found]
+    return "slips this brake can hold here: about " + ", ".join(parts)
+
+
+def _feasible_slips_pp(
+    pp: PlantParams, w: int, v: float, other_slip: float | None = None
+) -> list[tuple[float, float]]:
+    """Intervals of slip (grid resolution) that wheel ``w`` can hold: packed-plant version."""
+    grid = _FEASIBLE_GRID
+    t_max = _max_field_torque(pp, w)
+    ok = np.empty(grid.size, dtype=bool)
+    for k, lam in enumerate(grid):
+        req = _required(pp, v, _slips_of(pp, w, lam, other_slip))
+        others = [j for j in range(pp.n_wheels) if j != w]
+        ok[k] = 0.0 < req["t_field"][w] < t_max and all(
+            0.0 < req["t_field"][j] < _max_field_torque(pp, j) for j in others
+        )
+    out: list[tuple[float, float]] = []
+    k = 0
+    while k < grid.size:
+        if ok[k]:
+            j = k
+            while j + 1 < grid.size and ok[j + 1]:
+                j += 1
+            out.append((float(grid[k]), float(grid[j])))
+            k = j + 1
+        else:
+            k += 1
+    return out
+
+
+def feasible_slips(
+    design: Design,
+    wheel: str | None = None,
+    *,
+    speed: float,
+    road: str | Road | None = None,
+    brake: str | None = None,
+    resistances: bool = True,
+    other_slip: float | None = None,
+) -> list[tuple[float, float]]:
+    """Slip intervals the brake can hold at ``speed`` (``0 < T_H(i0)`` at ``i0 <= I_max``).
+
+    Parameters
+    ----------
+    design : Design
+        Vehicle and brakes.
+    wheel : str, optional
+        Wheel name (default: the first).
+    speed : float
+        Frozen speed [m/s].
+    road, brake, resistances, other_slip
+        As for :func:`linearize`.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(low, high)`` slip intervals [-] on :data:`_FEASIBLE_GRID` (both wheels of a
+        motorcycle must be holdable).
+    """
+    pp = _plant_params(design, road, brake, resistances)
+    _check_speed(speed)
+    other_slip = _check_other_slip(other_slip)
+    return _feasible_slips_pp(pp, _wheel_index(design, wheel), float(speed), other_slip)
+
+
+def _operating_points(
+    pp: PlantParams, v: float, lam: np.ndarray, w_main: int, other_slip: float | None
+) -> tuple[OperatingPoint, ...]:
+    req = _required(pp, v, lam)
+    if not np.all(np.isfinite(req["t_b"])):
+        raise OperatingPointError(
+            f"the plant is not finite at speed {v:g} m/s and slips {lam.tolist()}"
+        )
+    ops = []
+    for w in range(pp.n_wheels):
+        name = pp.wheel_names[w]
+        t_field, t_max = float(req["t_field"][w]), _max_field_torque(pp, w)
+        where = f"{name} slip {lam[w]:g} at {v:g} m/s on {pp.road.name}"
+        if t_field <= 0.0:
+            raise InfeasibleOperatingPointError(
+                f"{where} needs a brake torque {req['t_b'][w]:.4g} N m, below the off-state "
+                f"viscous drag {req['t_visc'][w]:.4g} N m: the slip is too small; "
+                + _intervals_text(pp, w_main, v, other_slip)
+            )
+        if t_field >= t_max:
+            raise InfeasibleOperatingPointError(
+                f"{where} needs a field torque {t_field:.4g} N m, at or above the brake's "
+                f"maximum {t_max:.4g} N m (I_max = {pp.bp[w, BP_IMAX]:g} A"
+                + (f", p_max = {pp.bp[w, BP_PMAX]:g} Pa" if pp.bp[w, BP_TYPE] == HYDRAULIC else "")
+                + "); "
+                + _intervals_text(pp, w_main, v, other_slip)
+            )
+        current = brentq(
+            lambda i, bp=pp.bp, w=w, t=t_field: mr_field_torque_kernel(bp, w, i) - t,
+            0.0,
+            pp.bp[w, BP_IMAX],
+            xtol=1e-13,
+            rtol=1e-15,
+        )
+        bp = pp.bp
+        hyd = bp[w, BP_TYPE] == HYDRAULIC
+        ops.append(
+            OperatingPoint(
+                speed=v,
+                slip=float(lam[w]),
+                brake_torque=float(req["t_b"][w]),
+                field_torque=t_field,
+                viscous_torque=float(req["t_visc"][w]),
+                current=float(current),
+                actuator_state=float(t_field / bp[w, BP_KP] if hyd else current),
+                wheel_load=float(req["fz"][w]),
+                mu=float(req["mu"][w]),
+                mu_slope=float(pp.road.mu_slope(lam[w], v)),
+                brake_gain=_field_torque_slope(pp, w, float(current)),
+                omega=float(req["omega"][w]),
+                deceleration=float(req["d"][w]),
+                rear_lifted=bool(req["lifted"][w]),
+            )
+        )
+    # self-check: the slips are stationary at the operating currents
+    act = np.array([op.actuator_state for op in ops])
+    u = np.array([op.current for op in ops])
+    dlam, dact, _, _, _ = _evaluate(pp, v, lam, act, u)
+    if np.any(np.abs(dlam) > 1e-8 * (1.0 + np.abs(req["t_b"]) / v)) or np.any(
+        np.abs(dact / _actuator_scale(pp)) > 1e-6
+    ):  # pragma: no cover - a bug, not bad input
+        raise RuntimeError(f"operating point is not an equilibrium: dlam/dt = {dlam}")
+    return tuple(ops)
