@@ -10,6 +10,10 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from ._jitcache import configure as _configure_jit_cache
+
+_configure_jit_cache()  # before any kernel module is imported: the cache follows the source
+
 from .controllers import Controller, make_controller, register_controller
 from .design import Design, DesignError, load_design
 from .simulate import Scenario, SimResult, SimulationError, make_scenario, simulate, simulate_batch
