@@ -37,6 +37,9 @@ MATRIX = {
     "quarter_car": ("asphalt_dry", "asphalt_wet", "snow"),
 }
 ETA_DESIGNED = 0.95  # efficiency the designed slip controllers must reach [-]
+# Where the driver's 0.2 s demand ramp alone caps the efficiency below 0.95 (measured, see
+# test_ramp_ceiling_on_dry_asphalt): the designed controllers must come within 0.01 of it.
+RAMP_LIMITED = {("quarter_car", "asphalt_dry"): 0.94}
 ETA_BASELINE = 0.85  # efficiency the baselines must reach [-]
 CLOSURE_TOL = 0.005  # energy closure error allowed [-]
 SLIP_BAND = 0.02  # mu-jump: slip error band [-]
@@ -130,9 +133,14 @@ def test_designed_controller_matrix(vehicle: str, name: str) -> None:
     """pid / smc / fuzzy: efficiency >= 0.95, no lock once ABS engages, current within
     [0, I_max], and shorter stops than without ABS on every road with a friction peak.
 
-    Note: the driver's 0.2 s demand ramp alone bounds the quarter car on dry asphalt at
-    about 0.954 (the tyre cannot use the peak before the brake torque is there), so 0.95
-    leaves that case under half a percent of margin.
+    One case cannot reach 0.95 with the driver's 0.2 s demand ramp: the quarter car on dry
+    asphalt. ABS can only reduce the demand, so the brake torque (and the tyre force) lags
+    the ideal's instant peak friction for the first ~0.12 s (ceiling ~0.956); spinning the
+    wheel down to the reference slip costs ~0.9 % more, the hand-back to the driver below
+    2 m/s ~0.3 % and the 0.9 x peak reference ~0.2 %: about 0.945 for any controller
+    (bang-bang 0.9455, a constant-current oracle 0.945). There the bar is
+    ``RAMP_LIMITED`` (0.94), and :func:`test_designed_controllers_instant_demand` checks
+    the 0.95 with the ramp removed.
     """
     require(name)
     roads = MATRIX[vehicle]
@@ -145,9 +153,47 @@ def test_designed_controller_matrix(vehicle: str, name: str) -> None:
         check_current(res)
         m = res.metrics
         assert m["lock_time"] == 0.0, f"{name} locks a wheel on {road}"
-        assert m["efficiency"] >= ETA_DESIGNED, f"{name} on {road}: eta = {m['efficiency']:.4f}"
+        bar = RAMP_LIMITED.get((vehicle, road), ETA_DESIGNED)
+        assert m["efficiency"] >= bar, f"{name} on {road}: eta = {m['efficiency']:.4f}"
         if has_friction_peak(road):
             assert m["stopping_distance"] < ref.metrics["stopping_distance"]
+
+
+@pytest.mark.parametrize("name", tuple(DESIGNED))
+@pytest.mark.parametrize("vehicle, road", tuple(RAMP_LIMITED))
+def test_designed_controllers_instant_demand(vehicle: str, road: str, name: str) -> None:
+    """Where the demand ramp caps the efficiency, the controllers reach 0.95 once the
+    driver's demand is instant (``ramp_time=0``): the shortfall is the ramp's, not theirs."""
+    require(name)
+    (res,) = stops(vehicle, name, (road,), ramp_time=0.0)
+    report(res, road, "  (instant demand)")
+    check_invariants(res)
+    check_current(res)
+    assert res.metrics["lock_time"] == 0.0
+    assert res.metrics["efficiency"] >= ETA_DESIGNED
+
+
+def test_ramp_ceiling_on_dry_asphalt() -> None:
+    """The measurement behind ``RAMP_LIMITED``: with the default 0.2 s ramp even the
+    baseline that applies the full demand until the reference slip (bang-bang) and a
+    constant-current oracle (the equilibrium current of 0.9 x peak slip, the best fixed
+    command) stay below 0.95 on the quarter car on dry asphalt, and both pass 0.95
+    with an instant demand."""
+    from mrabs_ctrl.linear import linearize
+
+    vehicle, road = "quarter_car", "asphalt_dry"
+    d = design(vehicle)
+    lam = 0.9 * get_road(road).peak_slip
+    i_eq = linearize(d, speed=SPEED, slip=lam, road=road).operating_point.current
+    oracle = make_controller("constant", d, current=i_eq)
+    ramped = simulate_batch(d, oracle, [dict(road=road, speed=SPEED)])[0]
+    instant = simulate_batch(d, oracle, [dict(road=road, speed=SPEED, ramp_time=0.0)])[0]
+    (bang,) = stops(vehicle, "bang_bang", (road,))
+    for res, what in ((ramped, "oracle, ramp"), (instant, "oracle, instant"), (bang, "")):
+        report(res, road, f"  {what}")
+    assert ramped.metrics["efficiency"] < ETA_DESIGNED
+    assert bang.metrics["efficiency"] < ETA_DESIGNED
+    assert instant.metrics["efficiency"] > ETA_DESIGNED
 
 
 @pytest.mark.parametrize("vehicle, name", matrix_params(BASELINES))

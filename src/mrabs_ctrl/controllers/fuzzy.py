@@ -1,13 +1,14 @@
 """Fuzzy-logic (Mamdani) slip controller, compiled to a 2-D lookup surface.
 
-The rule base is a classic two-input Mamdani system built with scikit-fuzzy
-(:mod:`skfuzzy.control`): normalised slip error ``e`` and its rate ``de`` in, normalised
-current increment ``du`` out, seven triangular terms each (NB NM NS ZE PS PM PB), min for AND,
-max aggregation and centroid defuzzification. A two-input Mamdani system is exactly a static
-map ``du = F(e, de)``, so it is evaluated once with scikit-fuzzy's own
-``ControlSystemSimulation.compute()`` on a grid (:func:`compile_surface`) and interpolated
-bilinearly in the compiled loop (:func:`surface_lookup`, :func:`fuzzy_kernel`) — about a
-microsecond instead of milliseconds per evaluation (SPEC §8).
+The rule base (:mod:`mrabs_ctrl.controllers.fuzzy_rules`, re-exported here) is a classic
+two-input Mamdani system built with scikit-fuzzy (:mod:`skfuzzy.control`): normalised slip
+error ``e`` and its rate ``de`` in, normalised current increment ``du`` out, seven triangular
+terms each (NB NM NS ZE PS PM PB), min for AND, max aggregation and centroid
+defuzzification. A two-input Mamdani system is exactly a static map ``du = F(e, de)``, so it
+is evaluated once with scikit-fuzzy's own ``ControlSystemSimulation.compute()`` on a grid
+(:func:`compile_surface`) and interpolated bilinearly in the compiled loop
+(:func:`surface_lookup`, :func:`fuzzy_kernel`) — about a microsecond instead of milliseconds
+per evaluation (SPEC §8).
 
 The control law per wheel and control sample (sample time ``dt``) is incremental ::
 
@@ -16,7 +17,10 @@ The control law per wheel and control sample (sample time ``dt``) is incremental
     u_norm = F(Ke * e, Kde * de)                  in [-1, 1]
     i      = clip(i_prev + Ku * u_norm * dt, 0, demand)
 
-so the fuzzy surface sets the *rate* of the coil-current command. This integral-like action
+so the fuzzy surface sets the *rate* of the coil-current command. Optionally the rate is
+scheduled with the body speed, ``Ku(v) = Ku clip(v, 1, 60 m/s) / v_ref`` (the slip plant's
+gain falls like ``1/v``), and the controller engages only once the slip reaches
+``engage x slip_ref`` (until then the driver's demand passes through). This integral-like action
 gives zero steady-state slip error, and because the stored command is clipped to the actuator
 range the state never winds up.
 """
@@ -25,15 +29,24 @@ from __future__ import annotations
 
 import functools
 import time
-import warnings
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numba
 import numpy as np
 
+from mrabs_ctrl.controllers.fuzzy_rules import (
+    N_UNIVERSE,
+    RULE_TABLE,
+    TERMS,
+    UNIVERSE,
+    build_fuzzy_system,
+    evaluate_skfuzzy,
+    rule_table_from_rows,
+    rule_table_to_rows,
+    validate_table,
+)
 from mrabs_ctrl.controllers.protocol import (
     KERNEL_SIGNATURE,
     M_ACTIVE,
@@ -43,6 +56,7 @@ from mrabs_ctrl.controllers.protocol import (
     M_FIRST,
     M_SLIP,
     M_SLIP_REF,
+    M_V,
     N_MEAS,
     Controller,
 )
@@ -50,8 +64,10 @@ from mrabs_ctrl.controllers.protocol import (
 __all__ = [
     "DEFAULT_N_GRID",
     "N_HEADER",
+    "N_UNIVERSE",
     "RULE_TABLE",
     "TERMS",
+    "UNIVERSE",
     "FuzzySurface",
     "build_fuzzy_system",
     "compile_surface",
@@ -63,41 +79,6 @@ __all__ = [
     "surface_lookup",
 ]
 
-TERMS: tuple[str, ...] = ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
-"""Linguistic term names, index 0 (negative big) to 6 (positive big)."""
-
-_N_TERMS = len(TERMS)
-_CENTER = _N_TERMS // 2
-
-RULE_TABLE: tuple[tuple[int, ...], ...] = tuple(
-    tuple(min(max(i + j - _CENTER, 0), _N_TERMS - 1) for j in range(_N_TERMS))
-    for i in range(_N_TERMS)
-)
-"""The classic 49-rule table (MacVicar-Whelan diagonal form), ``RULE_TABLE[i][j]``.
-
-Row ``i`` is the term of ``e``, column ``j`` the term of ``de``, the entry the index into
-:data:`TERMS` of the output ``du``: ``clip(i + j - 3, 0, 6)``. It is odd-symmetric,
-``T[6-i][6-j] = 6 - T[i][j]``, so the surface satisfies ``F(-e, -de) = -F(e, de)``. As rows of a
-TOML design file (:func:`rule_table_to_rows`)::
-
-    "NB NB NB NB NM NS ZE"   # e = NB
-    "NB NB NB NM NS ZE PS"
-    "NB NB NM NS ZE PS PM"
-    "NB NM NS ZE PS PM PB"   # e = ZE
-    "NM NS ZE PS PM PB PB"
-    "NS ZE PS PM PB PB PB"
-    "ZE PS PM PB PB PB PB"   # e = PB
-"""
-
-UNIVERSE: tuple[float, float] = (-1.0, 1.0)
-"""Universe of discourse of ``e``, ``de`` and ``du`` (normalised) [-]."""
-
-N_UNIVERSE = 151
-"""Points of scikit-fuzzy's discretised universes (step 1/75). ``N_UNIVERSE - 1`` is a multiple
-of 6, so every triangle vertex (spacing 1/3) lies on the universe and the memberships are exact;
-the output centroid is a sum with step 1/75 (301 points change the surface by < 1e-3 and cost
-25 % more compile time)."""
-
 DEFAULT_N_GRID = 97
 """Default surface grid points per axis (step 1/48 on [-1, 1], 16 cells per term spacing).
 
@@ -107,220 +88,18 @@ like the grid step. Measured max deviation from scikit-fuzzy over 1,000 random p
 seeds): 0.021 at 61, 0.017 at 73, 0.012 at 85, 0.009 at 97 points per axis; 97 keeps a 2x
 margin below 1 % of the output range (0.02)."""
 
-N_HEADER = 9
-"""Length of the gains-row header ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi]``."""
+N_HEADER = 11
+"""Length of the gains-row header
+``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage]``."""
+
+SCHEDULE_SPEED_RANGE = (1.0, 60.0)
+"""Clip of the body speed in the ``Ku`` schedule [m/s]."""
 
 # state layout of one wheel row
 _S_EPREV = 0  # slip error at the previous sample [-]
 _S_IPREV = 1  # command at the previous sample [A]
-_S_STARTED = 2  # 1.0 once initialised (bumpless), else 0.0
+_S_STARTED = 2  # 1.0 once engaged (bumpless), else 0.0
 _N_STATE = 3
-
-
-# --- rule table --------------------------------------------------------------------------------
-def _validate_table(rule_table: Any) -> tuple[tuple[int, ...], ...]:
-    """Return ``rule_table`` as a hashable 7x7 tuple of term indices, or raise ValueError."""
-    try:
-        arr = np.asarray(rule_table)
-    except Exception as exc:  # ragged nested sequences
-        raise ValueError(
-            f"rule table must be a {_N_TERMS}x{_N_TERMS} array of term indices 0..6"
-        ) from exc
-    if arr.shape != (_N_TERMS, _N_TERMS):
-        raise ValueError(
-            f"rule table has shape {arr.shape}; give {_N_TERMS} rows (terms of e) of "
-            f"{_N_TERMS} output-term indices (terms of de)"
-        )
-    if not np.issubdtype(arr.dtype, np.integer):
-        if not np.issubdtype(arr.dtype, np.floating) or np.any(arr != np.round(arr)):
-            raise ValueError("rule table entries must be integer term indices 0..6")
-    bad = np.argwhere((arr < 0) | (arr > _N_TERMS - 1))
-    if bad.size:
-        i, j = bad[0]
-        raise ValueError(
-            f"rule table entry [{i}][{j}] = {arr[i, j]} is not a term index; use 0..6 "
-            f"({' '.join(TERMS)})"
-        )
-    return tuple(tuple(int(v) for v in row) for row in arr)
-
-
-def rule_table_to_rows(rule_table: Any = RULE_TABLE) -> list[str]:
-    """Write a rule table as TOML-friendly rows of term names.
-
-    Parameters
-    ----------
-    rule_table : array_like of int, shape (7, 7)
-        Output-term indices; row = term of ``e``, column = term of ``de``.
-
-    Returns
-    -------
-    rows : list of str, length 7
-        One string per ``e`` term, e.g. ``"NB NB NB NB NM NS ZE"``.
-    """
-    table = _validate_table(rule_table)
-    return [" ".join(TERMS[k] for k in row) for row in table]
-
-
-def rule_table_from_rows(rows: Sequence[str]) -> tuple[tuple[int, ...], ...]:
-    """Parse a rule table from rows of term names (the TOML design-file form).
-
-    Parameters
-    ----------
-    rows : sequence of str, length 7
-        Row ``i`` lists the output terms for ``e = TERMS[i]`` and ``de = NB ... PB``,
-        separated by whitespace, e.g. ``"NB NB NB NM NS NS ZE"``. Case-insensitive.
-
-    Returns
-    -------
-    rule_table : tuple of tuple of int, shape (7, 7)
-        Output-term indices.
-
-    Raises
-    ------
-    ValueError
-        Naming the offending row (and term) if there are not 7 rows, a row does not have
-        7 terms, or a term is not one of NB NM NS ZE PS PM PB.
-    """
-    if isinstance(rows, str) or not isinstance(rows, Sequence):
-        raise ValueError(
-            f"rule table must be a list of {_N_TERMS} strings (one per term of e), "
-            f"got {type(rows).__name__}"
-        )
-    if len(rows) != _N_TERMS:
-        raise ValueError(
-            f"rule table has {len(rows)} rows; give {_N_TERMS}, one per term of e "
-            f"({' '.join(TERMS)})"
-        )
-    table = []
-    for i, row in enumerate(rows):
-        where = f"rule table row {i} (e = {TERMS[i]})"
-        if not isinstance(row, str):
-            raise ValueError(f"{where} must be a string of {_N_TERMS} terms, got {row!r}")
-        words = row.split()
-        if len(words) != _N_TERMS:
-            raise ValueError(
-                f"{where} {row!r} has {len(words)} terms; give {_N_TERMS}, one per term of de"
-            )
-        indices = []
-        for j, word in enumerate(words):
-            name = word.upper()
-            if name not in TERMS:
-                raise ValueError(
-                    f"{where}, column {j} (de = {TERMS[j]}): unknown term {word!r}; "
-                    f"use one of {' '.join(TERMS)}"
-                )
-            indices.append(TERMS.index(name))
-        table.append(tuple(indices))
-    return tuple(table)
-
-
-# --- scikit-fuzzy system -----------------------------------------------------------------------
-@contextmanager
-def _quiet_skfuzzy() -> Iterator[None]:
-    """Silence, locally, the DeprecationWarning scikit-fuzzy 0.5 triggers under NumPy >= 2.4.
-
-    skfuzzy passes three positional arguments to ``np.fmax``/``np.fmin``; only that warning,
-    raised from skfuzzy's own modules, is ignored, and only inside this block.
-    """
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", category=DeprecationWarning, module=r"skfuzzy(\.|$)")
-        yield
-
-
-def _variable(kind: str, label: str) -> Any:
-    """A scikit-fuzzy Antecedent/Consequent on [-1, 1] with 7 uniform triangular terms."""
-    import skfuzzy as fuzz
-    from skfuzzy import control as ctrl
-
-    universe = np.linspace(UNIVERSE[0], UNIVERSE[1], N_UNIVERSE)
-    if kind == "antecedent":
-        var = ctrl.Antecedent(universe, label)
-    else:
-        var = ctrl.Consequent(universe, label, defuzzify_method="centroid")
-    centers = np.linspace(UNIVERSE[0], UNIVERSE[1], _N_TERMS)
-    half = centers[1] - centers[0]
-    for name, c in zip(TERMS, centers, strict=True):
-        # outer terms are half-triangles at the universe edge (shoulder terms are not used:
-        # the classic system is all-triangular)
-        var[name] = fuzz.trimf(universe, [c - half, c, c + half])
-    return var
-
-
-def build_fuzzy_system(rule_table: Any = RULE_TABLE) -> Any:
-    """Build the Mamdani slip-control rule base with scikit-fuzzy.
-
-    Inputs ``e`` (normalised slip error, ``Ke * (slip_ref - slip)``) and ``de`` (normalised
-    error rate, ``Kde * de/dt``) and output ``du`` (normalised current rate) all live on
-    [-1, 1] with 7 triangular terms, centres ``-1, -2/3, ..., 1`` and half-width 1/3 (a
-    partition of unity). Rule ``(i, j)``: IF e is TERMS[i] AND de is TERMS[j] THEN du is
-    TERMS[rule_table[i][j]]. AND = min, implication = min (clipping), aggregation = max,
-    defuzzification = centroid, :math:`du = \\int u\\,\\mu(u)\\,du / \\int \\mu(u)\\,du`
-    (Mamdani & Assilian 1975; Lee 1990).
-
-    Parameters
-    ----------
-    rule_table : array_like of int, shape (7, 7)
-        Output-term indices, rows = terms of ``e``, columns = terms of ``de``.
-
-    Returns
-    -------
-    system : skfuzzy.control.ControlSystem
-        The rule base; evaluate it with ``skfuzzy.control.ControlSystemSimulation``.
-    """
-    table = _validate_table(rule_table)
-    return _build_system_cached(table)
-
-
-@functools.lru_cache(maxsize=8)
-def _build_system_cached(table: tuple[tuple[int, ...], ...]) -> Any:
-    from skfuzzy import control as ctrl
-
-    with _quiet_skfuzzy():
-        e = _variable("antecedent", "e")
-        de = _variable("antecedent", "de")
-        du = _variable("consequent", "du")
-        rules = [
-            ctrl.Rule(e[TERMS[i]] & de[TERMS[j]], du[TERMS[table[i][j]]])
-            for i in range(_N_TERMS)
-            for j in range(_N_TERMS)
-        ]
-        return ctrl.ControlSystem(rules)
-
-
-def evaluate_skfuzzy(e: Any, de: Any, rule_table: Any = RULE_TABLE) -> np.ndarray:
-    """Evaluate the rule base with scikit-fuzzy's own ``ControlSystemSimulation.compute()``.
-
-    scikit-fuzzy 0.5 accepts arrays: all points go through one ``compute()`` call (about
-    1 ms per point; a scalar call costs tens of ms). Inputs outside [-1, 1] are clipped
-    (skfuzzy's ``clip_to_bounds``).
-
-    Parameters
-    ----------
-    e, de : array_like, same shape
-        Normalised error and error rate [-].
-    rule_table : array_like of int, shape (7, 7)
-        Rule table.
-
-    Returns
-    -------
-    du : ndarray, same shape as ``e``
-        Normalised output [-].
-    """
-    from skfuzzy import control as ctrl
-
-    e_arr = np.asarray(e, dtype=np.float64)
-    de_arr = np.asarray(de, dtype=np.float64)
-    if e_arr.shape != de_arr.shape:
-        raise ValueError(f"e has shape {e_arr.shape} but de has {de_arr.shape}; give equal shapes")
-    system = build_fuzzy_system(rule_table)
-    # a fresh simulation per call: skfuzzy resets (with a UserWarning) when a simulation
-    # switches between array and scalar inputs
-    sim = ctrl.ControlSystemSimulation(system, clip_to_bounds=True)
-    with _quiet_skfuzzy():
-        sim.input["e"] = np.ascontiguousarray(e_arr.ravel())
-        sim.input["de"] = np.ascontiguousarray(de_arr.ravel())
-        sim.compute()
-    return np.asarray(sim.output["du"], dtype=np.float64).reshape(e_arr.shape)
 
 
 # --- compiled surface --------------------------------------------------------------------------
@@ -407,7 +186,7 @@ def compile_surface(rule_table: Any = RULE_TABLE, n_grid: int = DEFAULT_N_GRID) 
     surface : FuzzySurface
         Shared, read-only (cached) surface.
     """
-    table = _validate_table(rule_table)
+    table = validate_table(rule_table)
     if isinstance(n_grid, bool) or not isinstance(n_grid, int | np.integer) or n_grid < 2:
         raise ValueError(f"n_grid must be an integer >= 2, got {n_grid!r}")
     return _compile_cached(table, int(n_grid))
@@ -493,7 +272,8 @@ def _lookup_many(
 def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
     """Incremental fuzzy slip control, one wheel, one control sample (numba cfunc).
 
-    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, values (n_e*n_de)...]``;
+    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage,
+    values (n_e*n_de)...]``;
     ``s`` row: ``[e_prev, i_prev, started]``; ``m``: measurement vector (``M_*``).
     Returns the coil-current command [A] in ``[0, demand]``.
     """
@@ -515,17 +295,27 @@ def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
         st[_S_EPREV] = e
         st[_S_STARTED] = 0.0
         return demand
-    if meas[M_FIRST] == 1.0 or st[_S_STARTED] == 0.0:
+    if meas[M_FIRST] == 1.0:
+        st[_S_STARTED] = 0.0
+    if st[_S_STARTED] == 0.0:
+        if meas[M_SLIP] < hdr[10] * meas[M_SLIP_REF]:
+            st[_S_IPREV] = upper
+            st[_S_EPREV] = e
+            return demand  # not engaged yet: the driver brakes
         # bumpless transfer: continue from the current the coil actually carries
         st[_S_IPREV] = min(max(meas[M_CURRENT], 0.0), upper)
         st[_S_EPREV] = e
         st[_S_STARTED] = 1.0
+    ku = hdr[2]
+    if hdr[9] > 0.0:
+        v = min(max(meas[M_V], SCHEDULE_SPEED_RANGE[0]), SCHEDULE_SPEED_RANGE[1])
+        ku = ku * v / hdr[9]
     dt = meas[M_DT]
     de = (e - st[_S_EPREV]) / dt if dt > 0.0 else 0.0
     u = surface_lookup(values, hdr[5], hdr[6], hdr[7], hdr[8], hdr[0] * e, hdr[1] * de)
     i_prev = st[_S_IPREV]
     if u == u and dt > 0.0:
-        i_new = i_prev + hdr[2] * u * dt
+        i_new = i_prev + ku * u * dt
     else:  # NaN slip: hold the command, do not corrupt the state
         i_new = i_prev
     i_new = min(max(i_new, 0.0), upper)
@@ -553,6 +343,9 @@ def fuzzy_controller(
     kde: float | Sequence[float],
     ku: float | Sequence[float],
     n_wheels: int = 1,
+    *,
+    v_ref: float = 0.0,
+    engage: float = 0.0,
 ) -> Controller:
     """Fuzzy slip controller: scaling gains around a compiled Mamdani surface.
 
@@ -578,11 +371,15 @@ def fuzzy_controller(
         Scaling gains (> 0), shared or per wheel.
     n_wheels : int
         Number of wheels (1 for a quarter car, 2 for a motorcycle).
+    v_ref : float
+        Reference speed of the ``Ku`` schedule ``Ku v / v_ref`` [m/s]; 0 (default): none.
+    engage : float
+        Engage once the slip reaches ``engage x slip_ref`` [-] (default 0: at once).
 
     Returns
     -------
     controller : Controller
-        Name ``"fuzzy"``, gains shape ``(n_wheels, 9 + n_e * n_de)``, state shape
+        Name ``"fuzzy"``, gains shape ``(n_wheels, N_HEADER + n_e * n_de)``, state shape
         ``(n_wheels, 3)`` = ``[e_prev, i_prev, started]``.
     """
     if not isinstance(surface, FuzzySurface):
@@ -595,6 +392,9 @@ def fuzzy_controller(
     ke_w = _per_wheel("ke", ke, n_wheels)
     kde_w = _per_wheel("kde", kde, n_wheels)
     ku_w = _per_wheel("ku", ku, n_wheels)
+    for name, val in (("v_ref", v_ref), ("engage", engage)):
+        if not (isinstance(val, int | float) and np.isfinite(val) and val >= 0):
+            raise ValueError(f"{name} must be finite and >= 0, got {val!r}")
     n_e, n_de = surface.shape
     header = np.column_stack(
         [
@@ -607,6 +407,8 @@ def fuzzy_controller(
             np.full(n_wheels, surface.e_grid[-1]),
             np.full(n_wheels, surface.de_grid[0]),
             np.full(n_wheels, surface.de_grid[-1]),
+            np.full(n_wheels, float(v_ref)),
+            np.full(n_wheels, float(engage)),
         ]
     )
     gains = np.hstack([header, np.tile(surface.values.ravel(), (n_wheels, 1))])
@@ -616,6 +418,8 @@ def fuzzy_controller(
         "ku": ku_w.tolist(),  # [A/s]
         "grid": (n_e, n_de),
         "rule_table": rule_table_to_rows(surface.rule_table),
+        "v_ref": float(v_ref),  # [m/s], 0: no schedule
+        "engage": float(engage),
         "law": "incremental: i += ku * F(ke*e, kde*de) * dt, clipped to [0, demand]",
     }
     return Controller(

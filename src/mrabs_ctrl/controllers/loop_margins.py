@@ -14,19 +14,23 @@ coil lag and the sampling delay, the brake gain ``dT_H/di`` and the operating cu
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import control
 import numpy as np
 
+from ..design.load import DesignError
 from ..design.params import Design
 
 __all__ = [
-    "PM_MIN",
     "GM_MIN_DB",
+    "PM_MIN",
     "Margins",
     "WheelPlant",
+    "WorstCase",
+    "check_margins",
     "loop_margins",
     "wheel_plant",
 ]
@@ -210,3 +214,76 @@ def wheel_plant(
         mu=float(op.mu),
         model=model,
     )
+
+
+@dataclass(frozen=True)
+class WorstCase:
+    """Worst margins of one wheel over the (speed x slip-reference) grid.
+
+    Attributes
+    ----------
+    phase_margin : float
+        Smallest phase margin [deg], at ``pm_speed`` [m/s] and ``pm_slip`` [-].
+    gain_margin_db : float
+        Smallest gain margin [dB], at ``gm_speed`` and ``gm_slip``.
+    stable : bool
+        Every grid point's closed loop is stable.
+    n_points : int
+        Grid points checked.
+    n_skipped : int
+        Grid points the brake cannot hold (e.g. a lifted rear wheel), left out.
+    """
+
+    phase_margin: float
+    pm_speed: float
+    pm_slip: float
+    gain_margin_db: float
+    gm_speed: float
+    gm_slip: float
+    stable: bool
+    n_points: int
+    n_skipped: int = 0
+
+    def meets(self, pm_min: float = PM_MIN, gm_min_db: float = GM_MIN_DB) -> bool:
+        """Every grid point stable with ``PM >= pm_min`` and ``GM >= gm_min_db``."""
+        return self.stable and self.phase_margin >= pm_min and self.gain_margin_db >= gm_min_db
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict (JSON, design files)."""
+        return {
+            "phase_margin_deg": self.phase_margin,
+            "pm_speed": self.pm_speed,
+            "pm_slip": self.pm_slip,
+            "gain_margin_db": self.gain_margin_db,
+            "gm_speed": self.gm_speed,
+            "gm_slip": self.gm_slip,
+            "stable": self.stable,
+            "n_points": self.n_points,
+            "n_skipped": self.n_skipped,
+        }
+
+
+def check_margins(
+    kind: str, wheel_names: Sequence[str], margins: Sequence[Margins], worst: Sequence[WorstCase]
+) -> None:
+    """Raise :class:`DesignError` if a wheel misses PM 45 deg / GM 6 dB (point or grid)."""
+    for name, mg, wc in zip(wheel_names, margins, worst, strict=True):
+        if not mg.meets():
+            raise DesignError(
+                kind,
+                f"margins.{name}",
+                f"at the design point PM = {mg.phase_margin:.1f} deg, GM = "
+                f"{mg.gain_margin_db:.1f} dB (stable: {mg.stable}) miss the spec PM >= "
+                f"{PM_MIN:g} deg, GM >= {GM_MIN_DB:g} dB: lower the crossover, or pass "
+                "accept_margins=True (--accept-margins) to keep it",
+            )
+        if not wc.meets():
+            raise DesignError(
+                kind,
+                f"worst_margins.{name}",
+                f"over the grid PM = {wc.phase_margin:.1f} deg (v = {wc.pm_speed:.1f} m/s, "
+                f"slip {wc.pm_slip:.3f}), GM = {wc.gain_margin_db:.1f} dB (v = "
+                f"{wc.gm_speed:.1f} m/s, slip {wc.gm_slip:.3f}) miss the spec PM >= "
+                f"{PM_MIN:g} deg, GM >= {GM_MIN_DB:g} dB: lower the crossover, or pass "
+                "accept_margins=True (--accept-margins) to keep it",
+            )

@@ -1,0 +1,341 @@
+"""Scaling gains of the fuzzy slip controller, tuned on the linear slip model.
+
+The fuzzy law (:mod:`mrabs_ctrl.controllers.fuzzy`) is incremental,
+``di/dt = Ku F(Ke e, Kde de/dt)``. About the origin the surface is ``F ~ s_e e_n + s_de de_n``
+(slopes ``s_e``, ``s_de`` of the compiled surface at 0), so for small signals the controller is
+the PI law in current ::
+
+    i = K_I int e dt + K_P e,        K_I = Ku s_e Ke,   K_P = Ku s_de Kde
+
+The tuning rule, per wheel, at the design point (speed ``v_d``, slip ``lam_d`` = 0.9 x the
+road's peak slip, the linear model ``P(s)`` command -> slip with coil lag and ZOH delay):
+
+1. ``Ke = 1 / (1 - lam_d)``: the error universe [-1, 1] covers the whole slip range, so the
+   normalised error reaches its edge only at a locked wheel (``e = lam_d - 1``) and the surface
+   never saturates before the wheel does.
+2. The small-signal PI is placed on the linear model like the PID
+   (:func:`~mrabs_ctrl.controllers.pid.design_pid`, same design point and crossover ``w_c``)
+   but without the derivative: integral zero at ``w_c / alpha_f`` (``alpha_f`` = 2.5, closer
+   to crossover than the PID's ``w_c / 4``, to make up for the missing derivative's speed)
+   and unit loop gain at ``w_c``::
+
+       K_P = 1 / (|P(j w_c)| |1 + 1 / (j alpha_f)|),     K_I = K_P w_c / alpha_f
+
+   The price is phase: ~29 deg small-signal margin at the shipped designs' points (reported).
+   Measured on the quarter car (mu-jump dry -> wet / wet -> dry asphalt at 15 m/s, time to
+   stay within +-0.02 slip): the PID's own ``K_I`` and ``K_P`` settle in 0.19 / 0.38 s,
+   ``alpha_f`` = 3 in 0.18 / 0.28 s, 2.5 in 0.17 / 0.23 s.
+3. ``Ku = K_I / (s_e Ke)`` [A/s] and ``Kde = K_P / (Ku s_de)`` [s].
+
+``Ku`` is scheduled with speed, ``Ku v / v_d`` (the plant gain falls like ``1/v``), as the
+PID's gains are. The small-signal margins of ``L`` are reported (no derivative action: the
+phase margin is lower than the PID's). The controller engages, as the PID does, when the slip
+first reaches ``engage x slip_ref`` — by default at 0.5, earlier than the PID's 0.8: the fuzzy
+command's rate is bounded by ``Ku``, so a later engagement lets the slip overshoot further
+(motorcycle, wet asphalt, reference 0.118: peak slip 0.20 engaging at 0.8, 0.155 at 0.5).
+
+The surface comes from :func:`~mrabs_ctrl.controllers.fuzzy_cache.load_surface`: compiled by
+scikit-fuzzy once per machine and cached on disk, so building the controller takes
+milliseconds after the first time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..design.load import DesignError
+from ..design.params import Design
+from ..tyre import Road, get_road
+from .fuzzy import DEFAULT_N_GRID, FuzzySurface, fuzzy_controller
+from .fuzzy_cache import load_surface
+from .fuzzy_rules import RULE_TABLE, rule_table_to_rows, validate_table
+from .loop_margins import Margins, loop_margins, wheel_plant
+from .protocol import Controller
+
+__all__ = [
+    "DEFAULT_ENGAGE",
+    "FuzzyDesign",
+    "design_fuzzy",
+    "fuzzy_from_design",
+    "fuzzy_slip_controller",
+    "surface_slopes",
+]
+
+DEFAULT_ENGAGE = 0.5
+"""Engagement threshold, fraction of the slip reference [-]."""
+INTEGRAL_RATIO = 2.5
+"""``alpha_f``: the small-signal PI's integral zero at ``w_c / alpha_f`` [-]."""
+
+
+@dataclass(frozen=True)
+class FuzzyDesign:
+    """A tuned fuzzy controller: scaling gains per wheel, the rule table and the design point.
+
+    Attributes
+    ----------
+    design_name, road : str
+    wheel_names : tuple of str
+    speed : float
+        Design speed = ``Ku`` schedule reference [m/s].
+    slip_ref : tuple of float
+        Design slip per wheel [-].
+    crossover : float
+        Small-signal crossover target [rad/s] (the PID's).
+    ke : tuple of float
+        [1/slip].
+    kde : tuple of float
+        [s/slip].
+    ku : tuple of float
+        [A/s].
+    k_p, k_i : tuple of float
+        Small-signal PI gains [A], [A/s] per unit slip.
+    brake_gain : tuple of float
+        ``dT_H/di`` at the design point [N m/A].
+    slopes : (float, float)
+        ``(s_e, s_de)`` of the surface at the origin [-].
+    rule_table : tuple of tuple of int
+        7 x 7 term indices.
+    n_grid : int
+        Surface grid points per axis.
+    engage : float
+        Engagement threshold [-].
+    margins : tuple of Margins
+        Of the small-signal loop at the design point.
+    """
+
+    design_name: str
+    road: str
+    wheel_names: tuple[str, ...]
+    speed: float
+    slip_ref: tuple[float, ...]
+    crossover: float
+    ke: tuple[float, ...]
+    kde: tuple[float, ...]
+    ku: tuple[float, ...]
+    k_p: tuple[float, ...]
+    k_i: tuple[float, ...]
+    brake_gain: tuple[float, ...]
+    slopes: tuple[float, float]
+    rule_table: tuple[tuple[int, ...], ...] = RULE_TABLE
+    n_grid: int = DEFAULT_N_GRID
+    engage: float = DEFAULT_ENGAGE
+    margins: tuple[Margins, ...] = field(default=())
+
+    def loop(
+        self, design: Design, wheel: int = 0, *, sample_time: float = 1e-3, delay_order: int = 2
+    ) -> Any:
+        """Small-signal loop ``(K_P + K_I / s) P(s)`` at the design point."""
+        import control
+
+        pl = wheel_plant(
+            design,
+            wheel,
+            speed=self.speed,
+            slip=self.slip_ref[wheel],
+            road=self.road,
+            delay=0.5 * sample_time,
+            delay_order=delay_order,
+        )
+        s = control.tf("s")
+        return (self.k_p[wheel] + self.k_i[wheel] / s) * pl.tf
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain nested dict (JSON)."""
+        return {
+            "controller": "fuzzy",
+            "design": self.design_name,
+            "road": self.road,
+            "speed": self.speed,
+            "crossover": self.crossover,
+            "engage": self.engage,
+            "n_grid": self.n_grid,
+            "surface_slopes": list(self.slopes),
+            "rule_table": rule_table_to_rows(self.rule_table),
+            "wheels": {
+                w: {
+                    "slip_ref": self.slip_ref[k],
+                    "ke": self.ke[k],
+                    "kde": self.kde[k],
+                    "ku": self.ku[k],
+                    "k_p": self.k_p[k],
+                    "k_i": self.k_i[k],
+                    "brake_gain": self.brake_gain[k],
+                    "margins": self.margins[k].as_dict() if self.margins else None,
+                }
+                for k, w in enumerate(self.wheel_names)
+            },
+        }
+
+
+def surface_slopes(surface: FuzzySurface) -> tuple[float, float]:
+    """Slopes ``(dF/de_n, dF/dde_n)`` of the surface at the origin (one grid step each way)."""
+    he = float(surface.e_grid[1] - surface.e_grid[0])
+    hd = float(surface.de_grid[1] - surface.de_grid[0])
+    s_e = float(surface(he, 0.0) - surface(-he, 0.0)) / (2.0 * he)
+    s_de = float(surface(0.0, hd) - surface(0.0, -hd)) / (2.0 * hd)
+    if not (s_e > 0 and s_de > 0):
+        raise DesignError(
+            "fuzzy",
+            "rule_table",
+            f"the surface's slopes at the origin are ({s_e:.3g}, {s_de:.3g}); the tuning "
+            "rule needs both > 0 (more error or error rate -> more current): fix the rule table",
+        )
+    return s_e, s_de
+
+
+def design_fuzzy(
+    design: Design,
+    *,
+    road: str | Road | None = None,
+    speed: float | None = None,
+    slip_ref: float | None = None,
+    crossover: float | None = None,
+    rule_table: Any = RULE_TABLE,
+    n_grid: int = DEFAULT_N_GRID,
+    engage: float = DEFAULT_ENGAGE,
+    sample_time: float = 1e-3,
+    delay_order: int = 2,
+    surface: FuzzySurface | None = None,
+) -> FuzzyDesign:
+    """Tune ``Ke``, ``Kde``, ``Ku`` per wheel from the linear model (module docstring).
+
+    Parameters
+    ----------
+    design : Design
+    road, speed, slip_ref, crossover
+        Design point and crossover, as for :func:`~mrabs_ctrl.controllers.pid.design_pid`.
+    rule_table : array_like of int, shape (7, 7)
+        Rule table.
+    n_grid : int
+        Surface grid points per axis.
+    engage : float
+        Engagement threshold (fraction of the slip reference) [-].
+    sample_time : float
+        Controller sample time [s] (delay ``dt/2`` in the linear model).
+    delay_order : int
+        Padé order.
+    surface : FuzzySurface, optional
+        A compiled surface of ``rule_table`` (default: :func:`load_surface`).
+
+    Returns
+    -------
+    FuzzyDesign
+    """
+    from .pid import design_pid
+
+    table = validate_table(rule_table)
+    if not (isinstance(engage, int | float) and 0.0 <= engage <= 1.0):
+        raise DesignError("fuzzy", "engage", f"= {engage!r}: give a fraction in [0, 1]")
+    surf = load_surface(table, n_grid) if surface is None else surface
+    s_e, s_de = surface_slopes(surf)
+    rd = get_road(design.default_road if road is None else road)
+    pid = design_pid(
+        design,
+        road=rd,
+        speed=speed,
+        slip_ref=slip_ref,
+        crossover=crossover,
+        sample_time=sample_time,
+        delay_order=delay_order,
+        accept_margins=True,
+        grid_speeds=(),
+        grid_fractions=(),
+    )
+    out: dict[str, list[Any]] = {k: [] for k in ("ke", "kde", "ku", "kp", "ki", "kb", "mg")}
+    import control
+
+    s = control.tf("s")
+    for w in range(design.vehicle.n_wheels):
+        lam = pid.slip_ref[w]
+        pl = wheel_plant(
+            design,
+            w,
+            speed=pid.speed,
+            slip=lam,
+            road=rd,
+            delay=0.5 * sample_time,
+            delay_order=delay_order,
+        )
+        wc = pid.crossover
+        mag = abs(complex(np.squeeze(pl.tf(1j * wc))))
+        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * INTEGRAL_RATIO)))
+        k_i = k_p * wc / INTEGRAL_RATIO
+        ke = 1.0 / (1.0 - lam)
+        ku = k_i / (s_e * ke)
+        kde = k_p / (ku * s_de)
+        for key, val in zip(
+            out,
+            (ke, kde, ku, k_p, k_i, pl.brake_gain, loop_margins((k_p + k_i / s) * pl.tf)),
+            strict=True,
+        ):
+            out[key].append(val)
+    return FuzzyDesign(
+        design_name=design.name,
+        road=rd.name,
+        wheel_names=design.vehicle.wheel_names,
+        speed=pid.speed,
+        slip_ref=pid.slip_ref,
+        crossover=pid.crossover,
+        ke=tuple(out["ke"]),
+        kde=tuple(out["kde"]),
+        ku=tuple(out["ku"]),
+        k_p=tuple(out["kp"]),
+        k_i=tuple(out["ki"]),
+        brake_gain=tuple(out["kb"]),
+        slopes=(s_e, s_de),
+        rule_table=table,
+        n_grid=int(n_grid),
+        engage=float(engage),
+        margins=tuple(out["mg"]),
+    )
+
+
+def fuzzy_from_design(
+    design: Design, rec: FuzzyDesign, surface: FuzzySurface | None = None
+) -> Controller:
+    """Build the :class:`Controller` of a :class:`FuzzyDesign` for ``design``."""
+    n = design.vehicle.n_wheels
+    if len(rec.ke) != n:
+        raise DesignError(
+            "fuzzy",
+            "wheels",
+            f"the fuzzy design has {len(rec.ke)} wheels, design {design.name!r} has {n}",
+        )
+    surf = load_surface(rec.rule_table, rec.n_grid) if surface is None else surface
+    ctl = fuzzy_controller(
+        surf, rec.ke, rec.kde, rec.ku, n_wheels=n, v_ref=rec.speed, engage=rec.engage
+    )
+    info = dict(ctl.info)
+    info.update(rec.as_dict())
+    info["record"] = rec
+    return Controller("fuzzy", ctl.gains, ctl.initial_state, ctl.kernel, info)
+
+
+def fuzzy_slip_controller(
+    design: Design,
+    *,
+    road: str | Road | None = None,
+    design_file: str | None = None,
+    **options: Any,
+) -> Controller:
+    """Fuzzy slip controller for ``design`` (registry factory ``"fuzzy"``).
+
+    Parameters
+    ----------
+    design : Design
+    road : str or Road, optional
+        Design road (default: the design's).
+    design_file : str or path, optional
+        Load the gains and rule table from a controller design file instead of tuning.
+    **options
+        Keywords of :func:`design_fuzzy` (``speed``, ``slip_ref``, ``crossover``,
+        ``rule_table``, ``engage``, ...).
+    """
+    if design_file is not None:
+        from .design_file import load_controller_design
+
+        return load_controller_design(design_file, design=design, expect="fuzzy")
+    return fuzzy_from_design(design, design_fuzzy(design, road=road, **options))

@@ -1,0 +1,236 @@
+"""PID slip controller: the design on the linear model, its kernel, and the closed loop."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from mrabs_ctrl import DesignError, load_design, make_controller, simulate
+from mrabs_ctrl.controllers import pid
+from mrabs_ctrl.controllers.protocol import (
+    M_ACTIVE,
+    M_CURRENT,
+    M_DEMAND,
+    M_DT,
+    M_FIRST,
+    M_SLIP,
+    M_SLIP_REF,
+    M_UMAX,
+    M_V,
+    N_MEAS,
+)
+from mrabs_ctrl.controllers.torque_map import current_for_torque, field_torque_at
+
+DT = 1e-3  # control sample time [s]
+SMALL_GRID = {"grid_speeds": (5.0, 20.0, 40.0), "grid_fractions": (0.3, 0.9, 1.0)}
+
+
+@pytest.fixture(scope="module")
+def qc():
+    return load_design("quarter_car")
+
+
+@pytest.fixture(scope="module")
+def rec(qc):
+    return pid.design_pid(qc)
+
+
+@pytest.fixture(scope="module")
+def ctl(qc, rec):
+    return pid.pid_from_design(qc, rec)
+
+
+def meas(slip, *, ref=0.15, v=27.0, current=2.0, demand=6.0, first=0.0, active=1.0):
+    m = np.zeros(N_MEAS)
+    m[M_DT] = DT
+    m[M_V] = v
+    m[M_SLIP] = slip
+    m[M_SLIP_REF] = ref
+    m[M_CURRENT] = current
+    m[M_DEMAND] = demand
+    m[M_UMAX] = 6.0
+    m[M_ACTIVE] = active
+    m[M_FIRST] = first
+    return m
+
+
+# --- design on the linear model ----------------------------------------------------------------
+def test_reported_margins_agree_with_python_control(qc, rec):
+    gm, pm, _sm, wpc, wgc, _ = control.stability_margins(rec.loop(qc))
+    mg = rec.margins[0]
+    assert mg.phase_margin == pytest.approx(pm, abs=0.1)
+    assert mg.gain_margin == pytest.approx(gm, rel=1e-6)
+    assert mg.gain_margin_db == pytest.approx(20.0 * math.log10(gm), abs=1e-6)
+    assert mg.gain_crossover == pytest.approx(wgc, rel=1e-6)
+    assert mg.phase_crossover == pytest.approx(wpc, rel=1e-6)
+    # the design hits its targets: crossover 0.9 / tau_e, PM 55 deg; spec PM >= 45, GM >= 6 dB
+    tau = qc.brakes[0].mr.coil.time_constant
+    assert wgc == pytest.approx(pid.CROSSOVER_LAG_PRODUCT / tau, rel=1e-6)
+    assert pm == pytest.approx(pid.DEFAULT_PHASE_MARGIN, abs=0.1)
+    assert mg.stable and pm >= 45.0 and mg.gain_margin_db >= 6.0
+
+
+def test_controller_is_a_filtered_pid_with_integral_zero_below_crossover(rec):
+    kp, ki, kd, tf = rec.kp[0], rec.ki[0], rec.kd[0], rec.tf[0]
+    assert ki / kp == pytest.approx(rec.crossover / pid.INTEGRAL_RATIO, rel=1e-9)
+    assert tf == pytest.approx(kd / kp / pid.DERIVATIVE_FILTER, rel=1e-9)
+    assert kp > 0 and ki > 0 and kd > 0
+
+
+def test_worst_case_over_the_grid_is_reported(rec):
+    worst = rec.worst[0]
+    assert worst.n_points == len(pid.GRID_SPEEDS) * len(pid.GRID_FRACTIONS) == 64
+    assert worst.stable
+    assert 45.0 <= worst.phase_margin <= rec.margins[0].phase_margin
+    assert 6.0 <= worst.gain_margin_db <= rec.margins[0].gain_margin_db
+    assert 5.0 <= worst.pm_speed <= 40.0
+
+
+def test_below_spec_raises_unless_accepted(qc):
+    with pytest.raises(DesignError, match=r"margins\.wheel .*PM = 40\.0 deg.*accept_margins"):
+        pid.design_pid(qc, phase_margin=40.0, **SMALL_GRID)
+    low = pid.design_pid(qc, phase_margin=40.0, accept_margins=True, **SMALL_GRID)
+    assert low.margins[0].phase_margin == pytest.approx(40.0, abs=0.1)
+    # at the design point PM 46 deg passes; the grid (slow, past the peak) does not
+    with pytest.raises(DesignError, match=r"worst_margins\.wheel"):
+        pid.design_pid(qc, phase_margin=46.0, **SMALL_GRID)
+
+
+def test_unreachable_crossover_is_refused(qc):
+    with pytest.raises(DesignError, match="crossover"):
+        pid.design_pid(qc, crossover=2000.0, **SMALL_GRID)
+
+
+def test_motorcycle_wheels_get_their_own_gains():
+    mc = load_design("motorcycle")
+    rec = pid.design_pid(mc, road="asphalt_wet", **SMALL_GRID)
+    assert rec.wheel_names == ("front", "rear")
+    assert rec.kp[0] != pytest.approx(rec.kp[1], rel=0.05)  # different R, J, loads
+    for w in range(2):
+        _gm, pm, *_ = control.stability_margins(rec.loop(mc, w))
+        assert pm == pytest.approx(rec.margins[w].phase_margin, abs=0.1)
+        assert rec.margins[w].meets() and rec.worst[w].meets()
+
+
+# --- linear closed loop against the nonlinear simulator ----------------------------------------
+def _rise_time(t, y, y0, y1):
+    """10-90 % rise time with linear interpolation between samples."""
+    f = (np.asarray(y) - y0) / (y1 - y0)
+
+    def crossing(level):
+        k = int(np.argmax(f >= level))
+        return t[k - 1] + (level - f[k - 1]) * (t[k] - t[k - 1]) / (f[k] - f[k - 1])
+
+    return crossing(0.9) - crossing(0.1)
+
+
+def test_step_rise_time_linear_vs_nonlinear(qc, rec, ctl):
+    t0, step = 0.6, 0.01
+    res = simulate(qc, ctl, ramp_time=0.0, slip_ref_step=(t0, step))
+    k0 = int(np.argmax(res.t >= t0))
+    lam0, ref0, v0 = res.slip[k0 - 1, 0], res.slip_ref[k0 - 1, 0], res.v[k0]
+    window = (res.t >= t0) & (res.t <= t0 + 0.3)
+    rise_nl = _rise_time(res.t[window] - t0, res.slip[window, 0], lam0, lam0 + step)
+    # linear closed loop at the speed and slip of the step, same delay and schedule
+    closed = control.feedback(rec.loop(qc, 0, speed=v0, slip=ref0), 1)
+    tl = np.linspace(0.0, 0.3, 3001)
+    yl = step * np.squeeze(control.step_response(closed, tl).outputs)
+    rise_lin = _rise_time(tl, yl, 0.0, step)
+    assert abs(rise_nl - rise_lin) <= 0.2 * rise_lin
+    # and both settle on the new reference
+    assert res.slip[window, 0][-50:].mean() == pytest.approx(lam0 + step, abs=0.002)
+
+
+# --- kernel through Controller.step ------------------------------------------------------------
+def _engaged(ctl, current=2.0, v=27.0):
+    u, st = ctl.step(ctl.init(), meas(0.15, current=current, v=v, first=1.0))
+    return u, st
+
+
+def test_bumpless_engagement_at_measured_current(ctl):
+    stale = ctl.init() + 123.0  # state from an earlier stop must not leak
+    u, st = ctl.step(stale, meas(0.13, current=1.7, first=1.0))
+    assert u == pytest.approx(1.7, abs=1e-9)
+    assert st[0, pid.S_STARTED] == 1.0
+
+
+def test_driver_demand_passes_until_engagement(ctl):
+    st = ctl.init()
+    u, st = ctl.step(st, meas(0.0, demand=0.9, first=1.0))  # slip below 0.8 x ref
+    assert u == 0.9 and st[0, pid.S_STARTED] == 0.0
+    u, st = ctl.step(st, meas(0.119, demand=1.2, current=1.1))
+    assert u == 1.2
+    u, st = ctl.step(st, meas(0.121, demand=1.5, current=1.3))  # engages: bumpless
+    assert u == pytest.approx(1.3, abs=1e-9)
+
+
+def test_anti_windup_on_the_demand(ctl):
+    _, st = _engaged(ctl, current=2.9)
+    i_engaged = st[0, pid.S_I]
+    for _ in range(2000):  # two seconds with too little slip and a low demand
+        u, st = ctl.step(st, meas(0.05, demand=2.0))
+        assert 0.0 <= u <= 2.0
+    assert u == pytest.approx(2.0, abs=1e-9)
+    # clamping: the integrator froze instead of integrating 2 s of error, and stays within
+    # the actuator range [0, T_H(demand)] (here below its value at engagement, 2.9 A)
+    t_up = field_torque_at(ctl.gains[0, pid.N_HEAD :], 2.0)
+    assert st[0, pid.S_I] == pytest.approx(t_up, rel=1e-12)
+    assert st[0, pid.S_I] < i_engaged
+    # so a slip above its reference lowers the command within a few samples
+    for _ in range(5):
+        u, st = ctl.step(st, meas(0.17, demand=2.0))
+    assert u < 2.0
+
+
+def test_anti_windup_at_zero(ctl):
+    _, st = _engaged(ctl)
+    for _ in range(2000):  # wheel near lock: command clipped at 0
+        u, st = ctl.step(st, meas(0.9))
+        assert u >= 0.0
+    assert u == 0.0
+    for _ in range(5):
+        u, st = ctl.step(st, meas(0.10))
+    assert u > 0.0  # recovers within a few samples: the integrator did not run away
+
+
+def test_gain_schedule_scales_with_speed(ctl):
+    bp_row = ctl.gains[0, pid.N_HEAD :]
+    deltas = []
+    for v in (10.0, 20.0):
+        _, st = _engaged(ctl, current=2.0, v=v)
+        u, _ = ctl.step(st, meas(0.14, v=v))  # error step of +0.01
+        deltas.append(field_torque_at(bp_row, u) - field_torque_at(bp_row, 2.0))
+    assert deltas[1] == pytest.approx(2.0 * deltas[0], rel=1e-9)
+
+
+def test_command_is_inverse_torque_map(ctl):
+    bp_row = ctl.gains[0, pid.N_HEAD :]
+    for t in (50.0, 700.0, 1500.0):
+        assert field_torque_at(bp_row, current_for_torque(bp_row, t)) == pytest.approx(t)
+
+
+def test_inactive_passes_demand_and_nan_holds(ctl):
+    u, st = ctl.step(ctl.init(), meas(0.5, demand=3.3, active=0.0))
+    assert u == 3.3
+    u0, st = _engaged(ctl, current=2.2)
+    u1, st = ctl.step(st, meas(float("nan")))
+    assert u1 == pytest.approx(u0, abs=1e-9)
+
+
+# --- closed loop -------------------------------------------------------------------------------
+def test_quarter_car_stop_from_100_kmh(qc):
+    ctl = make_controller("pid", qc, road="asphalt_dry")
+    i_max = qc.brakes[0].mr.coil.i_max
+    # panic stop with the full demand at once: within 1.5 % of the ideal stop
+    res = simulate(qc, ctl, road="asphalt_dry", ramp_time=0.0)
+    m = res.metrics
+    assert m["stopped"] and m["efficiency"] >= 0.95
+    assert m["lock_time"] == 0.0
+    assert np.all((res.i_cmd >= 0.0) & (res.i_cmd <= i_max)) and m["peak_current"] <= i_max
+    # with the default 0.2 s driver ramp the stop is bounded by the ramp: a constant-current
+    # oracle (2.9 A, command = demand until then) reaches 0.945, the PID 0.94
+    ramped = simulate(qc, ctl, road="asphalt_dry").metrics
+    assert ramped["efficiency"] >= 0.94 and ramped["lock_time"] == 0.0

@@ -1,0 +1,151 @@
+"""Sliding-mode slip controller: switching gain, reaching law, chatter, kernel, closed loop."""
+
+from __future__ import annotations
+
+import itertools
+
+import control
+import numpy as np
+import pytest
+
+from mrabs_ctrl import load_design, make_controller, simulate
+from mrabs_ctrl.controllers import smc
+from mrabs_ctrl.controllers.protocol import (
+    M_ACTIVE,
+    M_CURRENT,
+    M_DEMAND,
+    M_DT,
+    M_FIRST,
+    M_SLIP,
+    M_SLIP_REF,
+    M_UMAX,
+    M_V,
+    N_MEAS,
+)
+from mrabs_ctrl.controllers.torque_map import current_for_torque, field_torque_at
+from mrabs_ctrl.design import G
+from mrabs_ctrl.tyre import get_road
+
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def qc():
+    return load_design("quarter_car")
+
+
+@pytest.fixture(scope="module")
+def rec(qc):
+    return smc.design_smc(qc)
+
+
+@pytest.fixture(scope="module")
+def ctl(qc, rec):
+    return smc.smc_from_design(qc, rec)
+
+
+def meas(slip, *, ref=0.15, v=27.0, current=2.0, demand=6.0, first=0.0):
+    m = np.zeros(N_MEAS)
+    m[M_DT] = DT
+    m[M_V] = v
+    m[M_SLIP] = slip
+    m[M_SLIP_REF] = ref
+    m[M_CURRENT] = current
+    m[M_DEMAND] = demand
+    m[M_UMAX] = 6.0
+    m[M_ACTIVE] = 1.0
+    m[M_FIRST] = first
+    return m
+
+
+def test_switching_gain_and_layer_numbers(qc, rec):
+    # K = rho mu* R Fz + (1 + 2 rho)(J/R) g mu* + eta, rho = 1.3^2 - 1 = 0.69
+    mu_pk = get_road("asphalt_dry").peak_mu
+    fz = qc.vehicle.mass * G  # quarter car: Fz = m g
+    r, j = 0.31, 1.2
+    k = 0.69 * mu_pk * r * fz + 2.38 * (j / r) * G * mu_pk + 50.0
+    assert rec.rho == pytest.approx(0.69, rel=1e-12)
+    assert rec.wheel_load[0] == pytest.approx(fz, rel=1e-9)
+    assert rec.switching_gain[0] == pytest.approx(k, rel=1e-12)
+    assert k == pytest.approx(1137.4, abs=0.1)  # [N m]
+    # w_b = (1 + K_c) / (2 tau_e) = 50 rad/s, Phi = K / w_b, lam_i = w_b / 3
+    assert rec.bandwidth[0] == pytest.approx(50.0, rel=1e-12)
+    assert rec.boundary_layer[0] == pytest.approx(k / 50.0, rel=1e-12)
+    assert rec.lam_i[0] == pytest.approx(50.0 / 3.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("v", [5.0, 27.0])
+def test_reaching_condition_holds_over_the_uncertainty_box(qc, ctl, rec, v):
+    # outside the layer, at the reference slip: S dS/dt <= -eta |S| for every corner of
+    # mu in mu_hat (1 +- 0.3), Fz in Fz_hat (1 +- 0.3) and errors |e| <= 0.5
+    g = np.asarray(ctl.gains[0])
+    lam_r = 0.9 * get_road("asphalt_dry").peak_slip
+    mu_hat = float(get_road("asphalt_dry").mu(lam_r))
+    r, j, m = 0.31, 1.2, qc.vehicle.mass
+    c = j * v / r
+    phi = rec.boundary_layer[0]
+    for f_mu, f_fz, e, side in itertools.product((0.7, 1.3), (0.7, 1.3), (-0.5, 0, 0.5), (-1, 1)):
+        big_s = 2.0 * phi * side
+        integ = big_s - c * e
+        t_cmd = smc.smc_torque(g, lam_r - e, e, integ, v)
+        mu, fz = f_mu * mu_hat, f_fz * rec.wheel_load[0]
+        d = mu * fz / m  # the quarter car's true deceleration
+        t_tyre = r * fz * mu + (j / r) * (1.0 - lam_r) * d
+        s_dot = t_tyre - t_cmd + c * rec.lam_i[0] * e - (j / r) * d * e
+        assert big_s * s_dot <= -rec.eta * abs(big_s)
+
+
+def test_in_layer_margins_agree_with_python_control(qc, rec):
+    gm, pm, *_ = control.stability_margins(rec.loop(qc))
+    assert rec.margins[0].phase_margin == pytest.approx(pm, abs=0.1)
+    assert rec.margins[0].gain_margin == pytest.approx(gm, rel=1e-6)
+    assert rec.margins[0].stable and pm >= 45.0 and rec.margins[0].gain_margin_db >= 6.0
+
+
+def test_boundary_layer_limits_chatter(qc, rec):
+    wide = simulate(qc, smc.smc_from_design(qc, rec), ramp_time=0.0).metrics
+    thin_rec = smc.design_smc(qc, bandwidth=5000.0, integral=rec.lam_i[0])
+    thin = simulate(qc, smc.smc_from_design(qc, thin_rec), ramp_time=0.0).metrics
+    # total variation of the command [A]: the default layer ~7 A over the stop (the
+    # unavoidable apply and release), a layer 100x thinner chatters at the coil's rate
+    assert wide["current_tv"] < 10.0
+    assert thin["current_tv"] > 50.0 * wide["current_tv"]
+
+
+# --- kernel ------------------------------------------------------------------------------------
+def test_bumpless_engagement(ctl):
+    u, st = ctl.step(ctl.init() + 7.0, meas(0.13, current=1.9, first=1.0))
+    assert u == pytest.approx(1.9, abs=1e-9)
+    assert st[0, smc.S_STARTED] == 1.0
+
+
+def test_inner_current_loop(ctl):
+    bp_row = ctl.gains[0, smc.G_BP :]
+    _, st = ctl.step(ctl.init(), meas(0.15, current=2.0, first=1.0))
+    u, st = ctl.step(st, meas(0.15, current=1.8))
+    i_star = current_for_torque(bp_row, st[0, smc.S_TLAST])
+    assert u == pytest.approx(i_star + 1.0 * (i_star - 1.8), rel=1e-12)
+
+
+def test_conditional_integration_against_the_demand(ctl):
+    _, st = ctl.step(ctl.init(), meas(0.15, current=1.0, first=1.0))
+    i0 = st[0, smc.S_I]
+    for _ in range(1000):  # too little slip, demand far below what the law wants
+        u, st = ctl.step(st, meas(0.05, demand=0.5, current=0.5))
+        assert 0.0 <= u <= 0.5
+    assert abs(st[0, smc.S_I] - i0) <= 1e-6 * (1.0 + abs(i0))  # frozen: no windup
+    assert field_torque_at(ctl.gains[0, smc.G_BP :], u) > 0.0
+
+
+# --- closed loop -------------------------------------------------------------------------------
+def test_quarter_car_stop_from_100_kmh(qc):
+    ctl = make_controller("smc", qc, road="asphalt_dry")
+    res = simulate(qc, ctl, road="asphalt_dry", ramp_time=0.0)
+    m = res.metrics
+    assert m["stopped"] and m["efficiency"] >= 0.95
+    assert m["lock_time"] == 0.0
+    i_max = qc.brakes[0].mr.coil.i_max
+    assert np.all((res.i_cmd >= 0.0) & (res.i_cmd <= i_max))
+    assert np.isfinite(m["current_tv"]) and m["current_tv"] > 0.0
+    ramped = simulate(qc, ctl, road="asphalt_dry").metrics  # default 0.2 s demand ramp
+    assert ramped["efficiency"] >= 0.94 and ramped["lock_time"] == 0.0
