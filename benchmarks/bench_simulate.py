@@ -9,8 +9,10 @@ Prints, measured in this run:
 - ``single_stop_s``: median wall time of ``--repeat`` single stops after warm-up [s];
 - ``first_call_s``: a fresh process with a warm JIT cache, import + first stop [s];
 - ``first_call_cold_s``: the same with an empty JIT cache (compilation included) [s];
-- ``python_control_s``: ``control.input_output_response`` of the same stop [s];
-- ``ratio``: ``python_control_s / single_stop_s``;
+- ``python_control_s``: ``control.input_output_response`` of the same stop with
+  python-control's default solver settings [s] (``python_control_tight_s``: rtol 1e-8,
+  1 ms maximum step, as in the cross-check test);
+- ``ratio``: ``python_control_s / single_stop_s`` (``ratio_tight`` likewise);
 - ``batch_stops_per_s``: throughput of ``simulate_batch`` over ``--batch`` stops.
 
 Run from the repository root: ``python benchmarks/bench_simulate.py [--json]``.
@@ -63,8 +65,13 @@ def _first_call(cache_dir: str | None) -> float:
     return time.perf_counter() - t0
 
 
-def _python_control(design, t_end: float) -> tuple[float, float]:
-    """Time and stopping distance of the same stop through input_output_response."""
+def _python_control(design, t_end: float, tight: bool) -> tuple[float, float]:
+    """Time and stopping distance of the same stop through input_output_response.
+
+    ``tight=False``: python-control's defaults (solve_ivp RK45, rtol 1e-3), what a user
+    would run first; ``tight=True``: rtol 1e-8, atol 1e-9, max_step 1 ms (the settings of
+    the cross-check test).
+    """
     import control
 
     from mrabs_ctrl.iosys import make_plant
@@ -77,13 +84,9 @@ def _python_control(design, t_end: float) -> tuple[float, float]:
     t = np.linspace(0.0, t_end, int(t_end / 1e-3) + 1)
     u = np.full((n, t.size), CURRENT)
     t0 = time.perf_counter()
+    kwargs = {"max_step": 1e-3, "rtol": 1e-8, "atol": 1e-9} if tight else {}
     out = control.input_output_response(
-        sys_,
-        t,
-        u,
-        x0,
-        solve_ivp_method="RK45",
-        solve_ivp_kwargs={"max_step": 1e-3, "rtol": 1e-8, "atol": 1e-9},
+        sys_, t, u, x0, solve_ivp_method="RK45", solve_ivp_kwargs=kwargs
     )
     elapsed = time.perf_counter() - t0
     v, s = out.states[0], out.states[1]
@@ -113,7 +116,9 @@ def main() -> None:
         cold = _first_call(cache)
         warm = _first_call(cache)
 
-    pc_time, pc_distance = _python_control(design, res.metrics["stopping_time"] + 0.1)
+    t_end = res.metrics["stopping_time"] + 0.1
+    pc_time, pc_distance = _python_control(design, t_end, tight=False)
+    pc_tight, pc_tight_distance = _python_control(design, t_end, tight=True)
 
     rng = np.random.default_rng(0)
     scen = [{**kw, "speed": float(v)} for v in rng.uniform(25.0, 30.0, args.batch)]
@@ -128,8 +133,11 @@ def main() -> None:
         "python_control_s": pc_time,
         "ratio": pc_time / single,
         "batch_stops_per_s": batch_rate,
+        "python_control_tight_s": pc_tight,
+        "ratio_tight": pc_tight / single,
         "stopping_distance_m": res.metrics["stopping_distance"],
         "python_control_distance_m": pc_distance,
+        "python_control_tight_distance_m": pc_tight_distance,
         "plant_steps": int(round(res.metrics["stopping_time"] / 1e-4)),
         "cpu_count": os.cpu_count(),
     }
@@ -140,12 +148,14 @@ def main() -> None:
     print(f"  per plant step                   : {single / out['plant_steps'] * 1e9:8.0f} ns")
     print(f"first call, warm JIT cache          : {warm:8.2f} s")
     print(f"first call, cold (JIT compile)      : {cold:8.2f} s")
-    print(f"python-control input_output_response: {pc_time:8.2f} s")
+    print(f"python-control, default tolerances  : {pc_time:8.2f} s")
     print(f"ratio python-control / mrabs_ctrl   : {out['ratio']:8.0f} x")
+    print(f"python-control, rtol 1e-8, 1 ms step: {pc_tight:8.2f} s")
+    print(f"ratio (tight) / mrabs_ctrl          : {out['ratio_tight']:8.0f} x")
     print(f"batch throughput ({args.batch} stops)       : {batch_rate:8.0f} stops/s")
     print(
-        f"stopping distance: mrabs {out['stopping_distance_m']:.3f} m, "
-        f"python-control {pc_distance:.3f} m"
+        f"stopping distance: mrabs {out['stopping_distance_m']:.3f} m, python-control "
+        f"{pc_distance:.3f} m (default), {pc_tight_distance:.3f} m (tight)"
     )
 
 

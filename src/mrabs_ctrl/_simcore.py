@@ -390,7 +390,7 @@ def run_stop(
     return n_rec, status, bad, t + 0.0 * keep
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def ideal_stop(
     v0,
     v_stop,

@@ -602,9 +602,11 @@ def simulate_batch(
     ctrl = _resolve_controller(design, controller)
     prepared = [_prepare(design, ctrl, make_scenario(design, **dict(s))) for s in scenarios]
     n_workers = workers or os.cpu_count() or 1
+
+    def one(p: _Prepared) -> SimResult:
+        return _finish(design, p, _run(p))
+
     if n_workers <= 1 or len(prepared) <= 1:
-        outs = [_run(p) for p in prepared]
-    else:
-        with ThreadPoolExecutor(n_workers) as pool:
-            outs = list(pool.map(_run, prepared))
-    return [_finish(design, p, o) for p, o in zip(prepared, outs, strict=True)]
+        return [one(p) for p in prepared]
+    with ThreadPoolExecutor(n_workers) as pool:
+        return list(pool.map(one, prepared))
