@@ -18,17 +18,7 @@ V0 = 100 / 3.6
 
 def _ideal(design, **kw):
     scen = make_scenario(design, **kw)
-    plant = pack_plant(design, scen.roads[0], v_eps=scen.v_eps)
-    if not scen.resistances:
-        from dataclasses import replace
-
-        design = replace(
-            design,
-            resistances=replace(
-                design.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0
-            ),
-        )
-        plant = pack_plant(design, scen.roads[0])
+    plant = pack_plant(design, scen.roads[0], v_eps=scen.v_eps, resistances=scen.resistances)
     return ideal_stop(plant, scen, design), scen
 
 

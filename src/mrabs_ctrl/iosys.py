@@ -99,16 +99,7 @@ def make_plant(
         Continuous time, with the named signals of the module docstring. The packed
         parameters are available as ``sys.plant_params``.
     """
-    if not resistances:
-        from dataclasses import replace
-
-        design = replace(
-            design,
-            resistances=replace(
-                design.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0
-            ),
-        )
-    pp = pack_plant(design, road, brake=brake, v_eps=v_eps)
+    pp = pack_plant(design, road, brake=brake, v_eps=v_eps, resistances=resistances)
     wn = pp.wheel_names
     states = state_names(design)
     if pp.brake != design.brake:

@@ -16,8 +16,19 @@ import numpy as np
 from . import _simcore as core
 from .brake import BP_RC
 from .design.params import G
-from .vehicle.core import VP_AERO, VP_COS, VP_F0, VP_FS, VP_M, VP_SIN, WP_J, WP_R
-from .vehicle.plant import rear_lift_deceleration
+from .vehicle.core import (
+    VP_A,
+    VP_AERO,
+    VP_COS,
+    VP_F0,
+    VP_FS,
+    VP_H,
+    VP_KIND,
+    VP_M,
+    VP_SIN,
+    WP_J,
+    WP_R,
+)
 
 if TYPE_CHECKING:
     from .design.params import Design
@@ -78,7 +89,12 @@ def ideal_stop(plant: PlantParams, scenario: Scenario, design: Design) -> IdealS
     from .simulate import CHANGE_MODES
 
     mode = CHANGE_MODES[scenario.change_by] if scenario.change_at else 0
-    lift = rear_lift_deceleration(design)
+    # rear lift from the packed plant (so a stop without resistances has no grade either):
+    # g (cos(theta) a / h + sin(theta)), as vehicle.plant.rear_lift_deceleration
+    if vp[VP_KIND] == 1.0 and vp[VP_H] > 0.0:
+        lift = G * (vp[VP_COS] * vp[VP_A] / vp[VP_H] + vp[VP_SIN])
+    else:
+        lift = math.inf
     s, t, tb = core.ideal_stop(
         scenario.speed,
         scenario.v_stop,

@@ -393,16 +393,9 @@ class _Prepared:
 
 def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _Prepared:
     ctrl = _resolve_controller(design, controller)
-    if not scen.resistances:
-        from dataclasses import replace
-
-        design = replace(
-            design,
-            resistances=replace(
-                design.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0
-            ),
-        )
-    plant = pack_plant(design, scen.roads[0], brake=scen.brake, v_eps=scen.v_eps)
+    plant = pack_plant(
+        design, scen.roads[0], brake=scen.brake, v_eps=scen.v_eps, resistances=scen.resistances
+    )
     n = plant.n_wheels
     n_p = max(r.params.size for r in scen.roads)
     seg_p = np.zeros((len(scen.roads), n_p))

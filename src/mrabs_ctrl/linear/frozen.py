@@ -10,8 +10,6 @@ operating points, the slip pole and the numerical Jacobian use.
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import control
 import numpy as np
 
@@ -30,14 +28,7 @@ the scaled states (slip [-], current [A], brake torque [N m] for the hydraulic p
 def _plant_params(
     design: Design, road: str | Road | None, brake: str | None, resistances: bool
 ) -> PlantParams:
-    if not resistances:
-        design = replace(
-            design,
-            resistances=replace(
-                design.resistances, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0
-            ),
-        )
-    return pack_plant(design, road, brake=brake, v_eps=DEFAULT_V_EPS)
+    return pack_plant(design, road, brake=brake, v_eps=DEFAULT_V_EPS, resistances=resistances)
 
 
 def _evaluate(

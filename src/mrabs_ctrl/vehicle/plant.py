@@ -9,7 +9,7 @@ plant in python-control's ``updfcn(t, x, u, params)`` form; :func:`loads` and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -92,6 +92,7 @@ def pack_plant(
     *,
     brake: str | None = None,
     v_eps: float = DEFAULT_V_EPS,
+    resistances: bool = True,
 ) -> PlantParams:
     """Pack a design for the kernels.
 
@@ -105,8 +106,12 @@ def pack_plant(
         Active brake model (default: the design's ``brake``).
     v_eps : float
         Slip denominator floor [m/s].
+    resistances : bool
+        ``False`` packs the vehicle without rolling resistance, aero drag and grade.
     """
     veh, res = design.vehicle, design.resistances
+    if not resistances:
+        res = replace(res, rolling_f0=0.0, rolling_fs=0.0, drag_area=0.0, grade=0.0)
     n = veh.n_wheels
     vp = np.zeros(N_VP)
     vp[VP_KIND] = 1.0 if veh.kind == "motorcycle" else 0.0
