@@ -16,7 +16,8 @@ _configure_jit_cache()  # before any kernel module is imported: the cache follow
 
 from .controllers import Controller, make_controller, register_controller
 from .design import Design, DesignError, load_design
-from .simulate import Scenario, SimResult, SimulationError, make_scenario, simulate, simulate_batch
+from .scenario import Scenario, make_scenario
+from .simulate import SimResult, SimulationError, simulate, simulate_batch
 from .tyre import ROADS, Road, get_road
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only

@@ -27,7 +27,8 @@ import numpy as np
 
 from .controllers import Controller, make_controller
 from .design.params import Design
-from .simulate import DEFAULT_SPEED, SimResult, simulate_batch
+from .scenario import DEFAULT_SPEED
+from .simulate import SimResult, simulate_batch
 from .tyre import Road, get_road
 
 __all__ = [
@@ -282,7 +283,7 @@ def compare_brakes(
     workers : int, optional
         Threads (default: the number of cores).
     **scenario
-        Further keyword arguments of :func:`mrabs_ctrl.simulate.make_scenario` (not
+        Further keyword arguments of :func:`mrabs_ctrl.scenario.make_scenario` (not
         ``brake``).
 
     Returns
@@ -479,7 +480,7 @@ def compare_controllers(
     workers : int, optional
         Threads (default: the number of cores).
     **scenario
-        Further keyword arguments of :func:`mrabs_ctrl.simulate.make_scenario`.
+        Further keyword arguments of :func:`mrabs_ctrl.scenario.make_scenario`.
 
     Returns
     -------

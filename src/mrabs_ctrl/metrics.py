@@ -32,7 +32,7 @@ from .vehicle.core import (
 
 if TYPE_CHECKING:
     from .design.params import Design
-    from .simulate import Scenario
+    from .scenario import Scenario
     from .vehicle.plant import PlantParams
 
 __all__ = ["LOCK_SLIP", "SLIP_BAND", "IdealStop", "compute_metrics", "ideal_stop"]
@@ -86,7 +86,7 @@ def ideal_stop(plant: PlantParams, scenario: Scenario, design: Design) -> IdealS
     seg_model = np.array([r.model for r in roads], dtype=np.int64)
     seg_peak = np.array([r.peak_mu for r in roads])
     seg_at = np.array((0.0, *scenario.change_at))
-    from .simulate import CHANGE_MODES
+    from .scenario import CHANGE_MODES
 
     mode = CHANGE_MODES[scenario.change_by] if scenario.change_at else 0
     # rear lift from the packed plant (so a stop without resistances has no grade either):

@@ -5,8 +5,8 @@ suggestion), missing keys, wrong types (a boolean is not a number; a float is ac
 integer only when it is integral), NaN / inf, and every bound carried in the dataclass field
 metadata (``gt`` / ``ge`` / ``lt`` / ``le``, ``choices``) are rejected with a one-line
 :class:`DesignError` that names the file, the dotted field path and what is allowed.
-Cross-field rules live in :func:`check_design`, which also re-checks every field, so it can be
-called again after :func:`dataclasses.replace`.
+Cross-field rules live in :func:`check_design` (:mod:`mrabs_ctrl.design.check`), which also
+re-checks every field, so it can be called again after :func:`dataclasses.replace`.
 
 File layout (see ``designs/motorcycle.toml``)::
 
@@ -24,23 +24,28 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import math
-import numbers
 import os
 import tomllib
-import types
-import typing
 from collections.abc import Mapping
-from functools import cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from mrabs_ctrl.design.check import check_design
+from mrabs_ctrl.design.fields import (
+    _DESIGN_KEYS,
+    _VEHICLE_KEYS,
+    DesignError,
+    _fields,
+    _hints,
+    _join,
+    _scalar,
+    _shown,
+    _union_members,
+)
 from mrabs_ctrl.design.params import (
     CarlsonLaw,
     Design,
-    Geometry,
-    MRBrake,
     PowerLaw,
     Resistances,
     Vehicle,
@@ -65,107 +70,7 @@ _TAGGED_UNIONS: dict[frozenset[type], tuple[str, dict[str, type]]] = {
     frozenset({PowerLaw, CarlsonLaw}): ("law", {"power": PowerLaw, "carlson": CarlsonLaw}),
 }
 
-#: Wheel names each vehicle kind must have, in order (front first).
-_WHEELS_OF_KIND: dict[str, tuple[str, ...]] = {
-    "motorcycle": ("front", "rear"),
-    "quarter_car": ("wheel",),
-}
-
 _TOP_KEYS: tuple[str, ...] = ("design", "vehicle", "wheels", "resistances", "brakes")
-_DESIGN_KEYS: tuple[str, ...] = ("name", "brake", "default_road")  # [design] -> Design fields
-_VEHICLE_KEYS: tuple[str, ...] = ("kind", "mass", "geometry")  # [vehicle] -> Vehicle fields
-
-_MAX_GAP: float = 0.01
-"""Sanity bound on the MR fluid gap [m]; real gaps are 0.25-2 mm (SPEC §3)."""
-
-_SUM_RTOL: float = 1e-6
-"""Relative tolerance of ``cg_to_front + cg_to_rear = wheelbase`` [-]."""
-
-
-class DesignError(ValueError):
-    """A design file or design value is invalid.
-
-    The message is one line: ``"<source>: <dotted.field.path> <problem and fix>"``.
-
-    Parameters
-    ----------
-    source : str
-        File (or ``"packaged:NAME"``, ``"<dict>"``) the design came from.
-    field : str
-        Dotted path of the offending field, e.g. ``"brakes.front.mr.r_inner"``; ``""`` when
-        the problem concerns the whole file.
-    problem : str
-        What is wrong and what is allowed.
-    """
-
-    def __init__(self, source: str, field: str, problem: str) -> None:
-        self.source = source
-        self.field = field
-        self.problem = problem
-        where = f"{source}: {field}" if field else f"{source}:"
-        super().__init__(f"{where} {problem}")
-
-    def __reduce__(self) -> tuple[type, tuple[str, str, str]]:
-        return (type(self), (self.source, self.field, self.problem))
-
-
-# --------------------------------------------------------------------------- helpers
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
-
-
-def _fmt_num(x: float) -> str:
-    return repr(x) if isinstance(x, float) else str(x)
-
-
-def _with_unit(text: str, unit: str | None) -> str:
-    return f"{text} {unit}" if unit and unit != "-" else text
-
-
-def _shown(value: Any) -> str:
-    """A value as TOML would spell it (``true``, ``nan``, ``'text'``)."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float) and not math.isfinite(value):
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
-    if isinstance(value, Mapping):
-        return "a table"
-    if isinstance(value, list | tuple):
-        return "an array"
-    return repr(value)
-
-
-_BOUND_OPS: tuple[tuple[str, str, Any], ...] = (
-    ("gt", ">", lambda v, b: v > b),
-    ("ge", ">=", lambda v, b: v >= b),
-    ("lt", "<", lambda v, b: v < b),
-    ("le", "<=", lambda v, b: v <= b),
-)
-
-
-def _bounds_text(meta: Mapping[str, Any]) -> str:
-    unit = meta.get("unit")
-    parts = [_with_unit(f"{sym} {meta[key]:g}", unit) for key, sym, _ in _BOUND_OPS if key in meta]
-    return " and ".join(parts)
-
-
-@cache
-def _hints(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
-def _fields(cls: type) -> dict[str, dataclasses.Field[Any]]:
-    return {f.name: f for f in dataclasses.fields(cls)}
-
-
-def _union_members(hint: Any) -> tuple[tuple[type, ...], bool] | None:
-    """``(members without None, has None)`` for a union hint, else ``None``."""
-    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
-        args = typing.get_args(hint)
-        return tuple(a for a in args if a is not type(None)), type(None) in args
-    return None
 
 
 def _check_keys(
@@ -197,46 +102,6 @@ def _need_table(value: Any, path: str, src: str) -> Mapping[str, Any]:
             src, path, f"= {_shown(value)} is not allowed: must be a table ([{path}])"
         )
     return value
-
-
-# --------------------------------------------------------------------------- scalars
-
-
-def _scalar(hint: Any, meta: Mapping[str, Any], value: Any, path: str, src: str) -> Any:
-    """Check (and convert) one scalar field value against its type hint and metadata."""
-    unit = meta.get("unit")
-    bad = f"= {_shown(value)} is not allowed:"
-    if hint is str:
-        if not isinstance(value, str):
-            raise DesignError(src, path, f"{bad} must be a string (in quotes)")
-        choices = meta.get("choices")
-        if choices is not None and value not in choices:
-            listed = ", ".join(repr(c) for c in choices)
-            raise DesignError(src, path, f"{bad} must be one of {listed}")
-        if not value:
-            raise DesignError(src, path, f"{bad} must be a non-empty string")
-        return value
-    if hint not in (float, int):
-        raise TypeError(f"unsupported field type {hint!r} at {path}")  # a bug in params.py
-    kind = "whole number" if hint is int else "number"
-    if unit and unit != "-":
-        kind = f"{kind} [{unit}]"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        what = " (true/false is not a number)" if isinstance(value, bool) else ""
-        raise DesignError(src, path, f"{bad} must be a {kind}{what}")
-    if not math.isfinite(value):
-        raise DesignError(src, path, f"{bad} must be a finite {kind}")
-    if hint is int:
-        if not isinstance(value, numbers.Integral) and not float(value).is_integer():
-            raise DesignError(src, path, f"{bad} must be a {kind}")
-        converted: float | int = int(value)
-    else:
-        converted = float(value)
-    for key, _sym, ok in _BOUND_OPS:
-        if key in meta and not ok(converted, meta[key]):
-            shown = _with_unit(f"= {_fmt_num(converted)}", unit)
-            raise DesignError(src, path, f"{shown} is not allowed: must be {_bounds_text(meta)}")
-    return converted
 
 
 # --------------------------------------------------------------------------- from TOML
@@ -443,189 +308,6 @@ def load_design(path_or_name: str | os.PathLike[str] = "motorcycle") -> Design:
     except tomllib.TOMLDecodeError as exc:
         raise DesignError(source, "", f"invalid TOML: {exc}") from None
     return design_from_dict(data, source)
-
-
-# --------------------------------------------------------------------------- checks
-
-
-def _check_value(hint: Any, meta: Mapping[str, Any], value: Any, path: str, src: str) -> None:
-    union = _union_members(hint)
-    if union is not None:
-        members, optional = union
-        if value is None:
-            if optional:
-                return
-            raise DesignError(src, path, "is None: a value is required")
-        for member in members:
-            if isinstance(value, member):
-                _check_value(member, meta, value, path, src)
-                return
-        names = ", ".join(m.__name__ for m in members)
-        raise DesignError(src, path, f"is a {type(value).__name__}: must be one of {names}")
-    if dataclasses.is_dataclass(hint):
-        if not isinstance(value, hint):
-            raise DesignError(src, path, f"is a {type(value).__name__}: must be a {hint.__name__}")
-        _check_dataclass(value, path, src)
-        return
-    _scalar(hint, meta, value, path, src)
-
-
-def _check_dataclass(obj: Any, path: str, src: str) -> None:
-    hints = _hints(type(obj))
-    for f in dataclasses.fields(obj):
-        _check_value(hints[f.name], f.metadata, getattr(obj, f.name), _join(path, f.name), src)
-
-
-def _check_field(cls: type, name: str, value: Any, path: str, src: str) -> None:
-    _check_value(_hints(cls)[name], _fields(cls)[name].metadata, value, path, src)
-
-
-def _check_mr(mr: MRBrake, path: str, wheel_radius: float, src: str) -> None:
-    if mr.r_inner >= mr.r_outer:
-        raise DesignError(
-            src,
-            f"{path}.r_inner",
-            f"= {mr.r_inner!r} m is not allowed: must be < r_outer = {mr.r_outer!r} m",
-        )
-    if mr.r_outer >= wheel_radius:
-        raise DesignError(
-            src,
-            f"{path}.r_outer",
-            f"= {mr.r_outer!r} m is not allowed: the disc pack must fit inside the wheel, "
-            f"r_outer < wheel radius = {wheel_radius!r} m",
-        )
-    if mr.gap > _MAX_GAP:
-        raise DesignError(
-            src,
-            f"{path}.gap",
-            f"= {mr.gap!r} m is not allowed: must be <= {_MAX_GAP:g} m "
-            "(MR brake gaps are 0.25-2 mm; did you write millimetres?)",
-        )
-    coil = mr.coil
-    if coil.drive == "voltage" and not coil.loop_gain > 0.0:
-        raise DesignError(
-            src,
-            f"{path}.coil.loop_gain",
-            f"= {coil.loop_gain!r} V/A is not allowed: must be > 0 V/A when drive = 'voltage' "
-            "(the inner current loop needs a gain)",
-        )
-    if coil.v_max < coil.resistance * coil.i_max:
-        raise DesignError(
-            src,
-            f"{path}.coil.v_max",
-            f"= {coil.v_max!r} V is not allowed: the coil can never reach i_max = "
-            f"{coil.i_max!r} A since resistance * i_max = {coil.resistance * coil.i_max:g} V; "
-            "raise v_max or lower i_max / resistance",
-        )
-
-
-def check_design(design: Design) -> Design:
-    """Check every field and the cross-field rules of a built design.
-
-    Safe to call again after :func:`dataclasses.replace`. Checks, besides each field's type,
-    finiteness, bounds and choices: ``r_inner < r_outer < wheel radius``;
-    ``gap <= 0.01 m``; ``loop_gain > 0`` for a voltage-driven coil;
-    ``v_max >= resistance * i_max``; a motorcycle has a geometry with
-    ``cg_to_front + cg_to_rear = wheelbase`` (relative tolerance 1e-6) and the wheels
-    ``front, rear``; a quarter car has no geometry and one wheel ``wheel``; one brake per
-    wheel; ``default_road`` is a key of :data:`mrabs_ctrl.tyre.ROADS`.
-
-    Parameters
-    ----------
-    design : Design
-        The design to check.
-
-    Returns
-    -------
-    Design
-        The same object, unchanged, so calls chain.
-
-    Raises
-    ------
-    DesignError
-        Naming ``design.source``, the dotted field path and the fix.
-    """
-    if not isinstance(design, Design):
-        raise TypeError(f"check_design needs a Design, got {type(design).__name__}")
-    src = str(design.source)
-    for name in _DESIGN_KEYS:
-        _check_field(Design, name, getattr(design, name), f"design.{name}", src)
-
-    vehicle = design.vehicle
-    if not isinstance(vehicle, Vehicle):
-        raise DesignError(src, "vehicle", f"is a {type(vehicle).__name__}: must be a Vehicle")
-    for name in _VEHICLE_KEYS:
-        _check_field(Vehicle, name, getattr(vehicle, name), f"vehicle.{name}", src)
-
-    names, wheels = vehicle.wheel_names, vehicle.wheels
-    if not isinstance(names, tuple) or not all(isinstance(n, str) for n in names):
-        raise DesignError(src, "wheels", f"wheel_names = {names!r} must be a tuple of strings")
-    if not isinstance(wheels, tuple) or len(wheels) != len(names):
-        raise DesignError(
-            src, "wheels", f"= {wheels!r:.60} does not match the wheel names {names!r}"
-        )
-    for n, wheel in zip(names, wheels, strict=True):
-        _check_value(Wheel, {}, wheel, f"wheels.{n}", src)
-    _check_value(Resistances, {}, design.resistances, "resistances", src)
-    brakes = design.brakes
-    if not isinstance(brakes, tuple) or len(brakes) != len(names):
-        raise DesignError(
-            src,
-            "brakes",
-            f"= {brakes!r:.60} does not match the wheels {', '.join(names)}: "
-            "give one [brakes.<wheel>] table per wheel",
-        )
-    for n, wheel, brake in zip(names, wheels, brakes, strict=True):
-        _check_value(WheelBrake, {}, brake, f"brakes.{n}", src)
-        _check_mr(brake.mr, f"brakes.{n}.mr", wheel.radius, src)
-
-    expected = _WHEELS_OF_KIND[vehicle.kind]
-    if names != expected:
-        listed = ", ".join(f"[wheels.{n}]" for n in expected)
-        given = ", ".join(f"[wheels.{n}]" for n in names)
-        raise DesignError(
-            src,
-            "wheels",
-            f"= {given} is not allowed: a {vehicle.kind} has exactly {listed}"
-            + (" in that order" if len(expected) > 1 else ""),
-        )
-    geometry = vehicle.geometry
-    if vehicle.kind == "motorcycle":
-        if geometry is None:
-            raise DesignError(
-                src,
-                "vehicle.geometry",
-                "is missing: a motorcycle needs [vehicle.geometry] with "
-                f"{', '.join(f.name for f in dataclasses.fields(Geometry))}",
-            )
-        total = geometry.cg_to_front + geometry.cg_to_rear
-        if abs(total - geometry.wheelbase) > _SUM_RTOL * geometry.wheelbase:
-            raise DesignError(
-                src,
-                "vehicle.geometry",
-                f"has cg_to_front + cg_to_rear = {geometry.cg_to_front!r} + "
-                f"{geometry.cg_to_rear!r} = {total:.6g} m: must equal wheelbase = "
-                f"{geometry.wheelbase!r} m (relative tolerance {_SUM_RTOL:g}); fix one of them",
-            )
-    elif geometry is not None:
-        raise DesignError(
-            src,
-            "vehicle.geometry",
-            f"is not allowed for a {vehicle.kind}: remove the [vehicle.geometry] table",
-        )
-
-    from mrabs_ctrl.tyre import ROADS  # lazy: tyre may import the design package
-
-    if design.default_road not in ROADS:
-        close = difflib.get_close_matches(design.default_road, list(ROADS), n=1)
-        hint = f"did you mean {close[0]!r}? " if close else ""
-        raise DesignError(
-            src,
-            "design.default_road",
-            f"= {design.default_road!r} is not allowed: {hint}"
-            f"must be a road preset: {', '.join(ROADS)}",
-        )
-    return design
 
 
 # --------------------------------------------------------------------------- to dict

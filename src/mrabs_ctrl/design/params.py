@@ -4,7 +4,7 @@ Every field carries its unit in the comment and in ``metadata["unit"]``; the loa
 (:mod:`mrabs_ctrl.design.load`) checks each numeric field against ``metadata["gt"]`` /
 ``metadata["ge"]`` / ``metadata["le"]`` / ``metadata["lt"]`` bounds and rejects NaN and inf.
 Cross-field rules (``r_inner < r_outer``, ``a + b = wheelbase``, ...) live in
-:func:`mrabs_ctrl.design.load.check_design`.
+:func:`mrabs_ctrl.design.check.check_design`.
 
 There are no defaults: a design file states every number, with its source.
 """

@@ -1,0 +1,229 @@
+"""Check a built design: every field again, and the cross-field rules (STYLE §2).
+
+:func:`check_design` re-checks each field's type, finiteness, bounds and choices and the
+rules that tie fields together (disc radii inside the wheel, the coil able to reach its
+current, a motorcycle's geometry adding up, one brake per wheel, a known road), so it can be
+called again after :func:`dataclasses.replace`. The loader applies it to every design it
+builds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from collections.abc import Mapping
+from typing import Any
+
+from mrabs_ctrl.design.fields import (
+    _DESIGN_KEYS,
+    _VEHICLE_KEYS,
+    DesignError,
+    _fields,
+    _hints,
+    _join,
+    _scalar,
+    _union_members,
+)
+from mrabs_ctrl.design.params import (
+    Design,
+    Geometry,
+    MRBrake,
+    Resistances,
+    Vehicle,
+    Wheel,
+    WheelBrake,
+)
+
+__all__ = ["check_design"]
+
+#: Wheel names each vehicle kind must have, in order (front first).
+_WHEELS_OF_KIND: dict[str, tuple[str, ...]] = {
+    "motorcycle": ("front", "rear"),
+    "quarter_car": ("wheel",),
+}
+
+_MAX_GAP: float = 0.01
+"""Sanity bound on the MR fluid gap [m]; real gaps are 0.25-2 mm (SPEC §3)."""
+
+_SUM_RTOL: float = 1e-6
+"""Relative tolerance of ``cg_to_front + cg_to_rear = wheelbase`` [-]."""
+
+
+def _check_value(hint: Any, meta: Mapping[str, Any], value: Any, path: str, src: str) -> None:
+    union = _union_members(hint)
+    if union is not None:
+        members, optional = union
+        if value is None:
+            if optional:
+                return
+            raise DesignError(src, path, "is None: a value is required")
+        for member in members:
+            if isinstance(value, member):
+                _check_value(member, meta, value, path, src)
+                return
+        names = ", ".join(m.__name__ for m in members)
+        raise DesignError(src, path, f"is a {type(value).__name__}: must be one of {names}")
+    if dataclasses.is_dataclass(hint):
+        if not isinstance(value, hint):
+            raise DesignError(src, path, f"is a {type(value).__name__}: must be a {hint.__name__}")
+        _check_dataclass(value, path, src)
+        return
+    _scalar(hint, meta, value, path, src)
+
+
+def _check_dataclass(obj: Any, path: str, src: str) -> None:
+    hints = _hints(type(obj))
+    for f in dataclasses.fields(obj):
+        _check_value(hints[f.name], f.metadata, getattr(obj, f.name), _join(path, f.name), src)
+
+
+def _check_field(cls: type, name: str, value: Any, path: str, src: str) -> None:
+    _check_value(_hints(cls)[name], _fields(cls)[name].metadata, value, path, src)
+
+
+def _check_mr(mr: MRBrake, path: str, wheel_radius: float, src: str) -> None:
+    if mr.r_inner >= mr.r_outer:
+        raise DesignError(
+            src,
+            f"{path}.r_inner",
+            f"= {mr.r_inner!r} m is not allowed: must be < r_outer = {mr.r_outer!r} m",
+        )
+    if mr.r_outer >= wheel_radius:
+        raise DesignError(
+            src,
+            f"{path}.r_outer",
+            f"= {mr.r_outer!r} m is not allowed: the disc pack must fit inside the wheel, "
+            f"r_outer < wheel radius = {wheel_radius!r} m",
+        )
+    if mr.gap > _MAX_GAP:
+        raise DesignError(
+            src,
+            f"{path}.gap",
+            f"= {mr.gap!r} m is not allowed: must be <= {_MAX_GAP:g} m "
+            "(MR brake gaps are 0.25-2 mm; did you write millimetres?)",
+        )
+    coil = mr.coil
+    if coil.drive == "voltage" and not coil.loop_gain > 0.0:
+        raise DesignError(
+            src,
+            f"{path}.coil.loop_gain",
+            f"= {coil.loop_gain!r} V/A is not allowed: must be > 0 V/A when drive = 'voltage' "
+            "(the inner current loop needs a gain)",
+        )
+    if coil.v_max < coil.resistance * coil.i_max:
+        raise DesignError(
+            src,
+            f"{path}.coil.v_max",
+            f"= {coil.v_max!r} V is not allowed: the coil can never reach i_max = "
+            f"{coil.i_max!r} A since resistance * i_max = {coil.resistance * coil.i_max:g} V; "
+            "raise v_max or lower i_max / resistance",
+        )
+
+
+def check_design(design: Design) -> Design:
+    """Check every field and the cross-field rules of a built design.
+
+    Safe to call again after :func:`dataclasses.replace`. Checks, besides each field's type,
+    finiteness, bounds and choices: ``r_inner < r_outer < wheel radius``;
+    ``gap <= 0.01 m``; ``loop_gain > 0`` for a voltage-driven coil;
+    ``v_max >= resistance * i_max``; a motorcycle has a geometry with
+    ``cg_to_front + cg_to_rear = wheelbase`` (relative tolerance 1e-6) and the wheels
+    ``front, rear``; a quarter car has no geometry and one wheel ``wheel``; one brake per
+    wheel; ``default_road`` is a key of :data:`mrabs_ctrl.tyre.ROADS`.
+
+    Parameters
+    ----------
+    design : Design
+        The design to check.
+
+    Returns
+    -------
+    Design
+        The same object, unchanged, so calls chain.
+
+    Raises
+    ------
+    DesignError
+        Naming ``design.source``, the dotted field path and the fix.
+    """
+    if not isinstance(design, Design):
+        raise TypeError(f"check_design needs a Design, got {type(design).__name__}")
+    src = str(design.source)
+    for name in _DESIGN_KEYS:
+        _check_field(Design, name, getattr(design, name), f"design.{name}", src)
+
+    vehicle = design.vehicle
+    if not isinstance(vehicle, Vehicle):
+        raise DesignError(src, "vehicle", f"is a {type(vehicle).__name__}: must be a Vehicle")
+    for name in _VEHICLE_KEYS:
+        _check_field(Vehicle, name, getattr(vehicle, name), f"vehicle.{name}", src)
+
+    names, wheels = vehicle.wheel_names, vehicle.wheels
+    if not isinstance(names, tuple) or not all(isinstance(n, str) for n in names):
+        raise DesignError(src, "wheels", f"wheel_names = {names!r} must be a tuple of strings")
+    if not isinstance(wheels, tuple) or len(wheels) != len(names):
+        raise DesignError(
+            src, "wheels", f"= {wheels!r:.60} does not match the wheel names {names!r}"
+        )
+    for n, wheel in zip(names, wheels, strict=True):
+        _check_value(Wheel, {}, wheel, f"wheels.{n}", src)
+    _check_value(Resistances, {}, design.resistances, "resistances", src)
+    brakes = design.brakes
+    if not isinstance(brakes, tuple) or len(brakes) != len(names):
+        raise DesignError(
+            src,
+            "brakes",
+            f"= {brakes!r:.60} does not match the wheels {', '.join(names)}: "
+            "give one [brakes.<wheel>] table per wheel",
+        )
+    for n, wheel, brake in zip(names, wheels, brakes, strict=True):
+        _check_value(WheelBrake, {}, brake, f"brakes.{n}", src)
+        _check_mr(brake.mr, f"brakes.{n}.mr", wheel.radius, src)
+
+    expected = _WHEELS_OF_KIND[vehicle.kind]
+    if names != expected:
+        listed = ", ".join(f"[wheels.{n}]" for n in expected)
+        given = ", ".join(f"[wheels.{n}]" for n in names)
+        raise DesignError(
+            src,
+            "wheels",
+            f"= {given} is not allowed: a {vehicle.kind} has exactly {listed}"
+            + (" in that order" if len(expected) > 1 else ""),
+        )
+    geometry = vehicle.geometry
+    if vehicle.kind == "motorcycle":
+        if geometry is None:
+            raise DesignError(
+                src,
+                "vehicle.geometry",
+                "is missing: a motorcycle needs [vehicle.geometry] with "
+                f"{', '.join(f.name for f in dataclasses.fields(Geometry))}",
+            )
+        total = geometry.cg_to_front + geometry.cg_to_rear
+        if abs(total - geometry.wheelbase) > _SUM_RTOL * geometry.wheelbase:
+            raise DesignError(
+                src,
+                "vehicle.geometry",
+                f"has cg_to_front + cg_to_rear = {geometry.cg_to_front!r} + "
+                f"{geometry.cg_to_rear!r} = {total:.6g} m: must equal wheelbase = "
+                f"{geometry.wheelbase!r} m (relative tolerance {_SUM_RTOL:g}); fix one of them",
+            )
+    elif geometry is not None:
+        raise DesignError(
+            src,
+            "vehicle.geometry",
+            f"is not allowed for a {vehicle.kind}: remove the [vehicle.geometry] table",
+        )
+
+    from mrabs_ctrl.tyre import ROADS  # lazy: tyre may import the design package
+
+    if design.default_road not in ROADS:
+        close = difflib.get_close_matches(design.default_road, list(ROADS), n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise DesignError(
+            src,
+            "design.default_road",
+            f"= {design.default_road!r} is not allowed: {hint}"
+            f"must be a road preset: {', '.join(ROADS)}",
+        )
+    return design
