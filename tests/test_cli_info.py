@@ -150,8 +150,13 @@ def test_torque_curve_json(capsys: pytest.CaptureFixture[str], design: str, whee
 
 def test_torque_curve_defaults_and_table(capsys: pytest.CaptureFixture[str]) -> None:
     s = run_json(capsys, "torque-curve")
-    assert s["wheel"] == "front" and s["omega"] == 0.0 and len(s["current"]) == 61
-    assert s["viscous_torque"] == [0.0] * 61
+    # default: the front wheel at 100 km/h, so the off-state viscous drag shows
+    omega = (100 / 3.6) / load_design("motorcycle").vehicle.wheels[0].radius
+    assert s["wheel"] == "front" and s["omega"] == pytest.approx(omega) and len(s["current"]) == 61
+    mr = load_design("motorcycle").brakes[0].mr
+    assert s["viscous_torque"] == pytest.approx([brake.viscous_coefficient(mr) * omega] * 61)
+    s0 = run_json(capsys, "torque-curve", "--omega", "0")
+    assert s0["viscous_torque"] == [0.0] * 61
     assert main(["torque-curve", "--points", "3", "--omega", "100"]) == 0
     out, _ = capsys.readouterr()
     assert "[A]" in out and "[N m]" in out

@@ -209,10 +209,18 @@ def torque_curve_table(design: Design, wheel: str, omega: float, points: int) ->
     }
 
 
+DEFAULT_TORQUE_CURVE_SPEED = 100.0 / 3.6
+"""Vehicle speed whose wheel speed sets ``--omega`` by default, 100 km/h [m/s]."""
+
+
 def _torque_curve(args: argparse.Namespace) -> int:
     design = load_design_arg(args)
     wheel = args.wheel if args.wheel is not None else design.vehicle.wheel_names[0]
-    table = torque_curve_table(design, wheel, args.omega, args.points)
+    omega = args.omega
+    if omega is None:  # the wheel speed at 100 km/h: shows the off-state viscous drag
+        radius = design.vehicle.wheels[design.vehicle.wheel_index(wheel)].radius
+        omega = DEFAULT_TORQUE_CURVE_SPEED / radius
+    table = torque_curve_table(design, wheel, omega, args.points)
     curve = table.pop("_curve")
     if args.plot is not None:  # before any output: a bad path fails with nothing printed
         import matplotlib
@@ -269,9 +277,10 @@ def register(subparsers: Any) -> None:
     q.add_argument(
         "--omega",
         type=float,
-        default=0.0,
+        default=None,
         metavar="RAD_S",
-        help="wheel speed for the viscous part [rad/s] (default: 0)",
+        help="wheel speed for the viscous part [rad/s] (default: the wheel's speed at "
+        "100 km/h; 0 gives the standstill (yield) torque)",
     )
     q.add_argument(
         "--points", type=int, default=61, metavar="N", help="current points (default: 61)"
