@@ -212,21 +212,33 @@ def run_stop(
     wp = _borrow(wp)
     bp = _borrow(bp)
     seg_p = _borrow(seg_p)
-    meas = np.zeros(N_MEAS)
-    om_meas_prev = np.zeros(n)
+    meas_ = np.zeros(N_MEAS)
+    om_meas_prev_ = np.zeros(n)
+    om0_ = np.zeros(n)
+    meas = _borrow(meas_)
+    om_meas_prev = _borrow(om_meas_prev_)
+    om0 = _borrow(om0_)
     # hydraulic transport delay line (plant-step resolution)
-    n_delay = np.zeros(n, dtype=np.int64)
+    n_delay_ = np.zeros(n, dtype=np.int64)
+    n_delay = _borrow(n_delay_)
     for w in range(n):
         if bp[w, BP_TYPE] == HYDRAULIC:
             n_delay[w] = int(round(bp[w, BP_HDELAY] / dt))
     dmax = 1
     for w in range(n):
         dmax = max(dmax, n_delay[w] + 1)
-    dline = np.zeros((n, dmax))
+    dline_ = np.zeros((n, dmax))
+    dline = _borrow(dline_)
     # encoder: wheel angle in teeth, time of the last two edges
-    angle = np.zeros(n)
-    edge_last = np.full(n, -1.0)
-    edge_prev = np.full(n, -1.0)
+    enc_ = np.zeros((3, n))
+    enc = _borrow(enc_)
+    angle = enc[0]
+    edge_last = enc[1]
+    edge_prev = enc[2]
+    for w in range(n):
+        edge_last[w] = -1.0
+        edge_prev[w] = -1.0
+    sub_left = 0  # plant steps until the next control sample
 
     seg = 0
     was_active = False
@@ -253,7 +265,8 @@ def run_stop(
         model = seg_model[seg]
         rp = seg_p[seg]
         # ---------------- control sample ---------------------------------------------------
-        if step % n_sub == 0:
+        if sub_left == 0:
+            sub_left = n_sub
             v_sig = x[0]
             active = v_sig > v_cut
             first = active and not was_active
@@ -344,7 +357,9 @@ def run_stop(
             else:
                 u[w] = cmd[w]
         # ---------------- plant step -----------------------------------------------------------
-        om0 = x[2 : 2 + n].copy() if teeth > 0.0 else om_meas_prev
+        if teeth > 0.0:
+            for w in range(n):
+                om0[w] = x[2 + w]
         # classical RK4, written as a stage loop so the plant is inlined at one call site
         # (one inlined copy keeps compile time short and lets LLVM drop refcounting)
         for st in range(4):
@@ -367,6 +382,7 @@ def run_stop(
             if x[2 + w] < 0.0:
                 x[2 + w] = 0.0
         step += 1
+        sub_left -= 1
         t = step * dt  # no accumulated round-off: sample instants stay exact
         for j in range(ns):
             if not math.isfinite(x[j]):
@@ -386,7 +402,8 @@ def run_stop(
                     edge_last[w] = te
                 angle[w] = a1
     # keep the owners of the borrowed views alive to the end (numba frees after last use)
-    keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size
+    keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
+    keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
     return n_rec, status, bad, t + 0.0 * keep
 
 
