@@ -99,3 +99,37 @@ def test_bad_input_exits_2_with_one_line(argv, needle, capsys, tmp_path):
     assert needle in err
     assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_controller_design_file_runs(tmp_path, capsys):
+    """`mrabs design --out F` then `mrabs simulate --controller F`: same stop as the library."""
+    out = tmp_path / "pid.toml"
+    assert (
+        main(["design", "quarter_car", "--controller", "pid", "--road", "snow", "--out", str(out)])
+        == 0
+    )
+    capsys.readouterr()
+    assert (
+        main(
+            [
+                "simulate",
+                "quarter_car",
+                "--controller",
+                str(out),
+                "--road",
+                "snow",
+                "--speed",
+                "15",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    got = json.loads(capsys.readouterr().out)
+    qc = load_design("quarter_car")
+    ref = simulate(qc, make_controller("pid", qc, road="snow"), road="snow", speed=15.0)
+    assert got["controller"] == "pid"
+    assert got["stopping_distance"] == pytest.approx(ref.metrics["stopping_distance"], rel=1e-9)
+    # a file made for another design is refused with one line, exit 2
+    assert main(["simulate", "motorcycle", "--controller", str(out)]) == 2
+    assert "quarter_car" in capsys.readouterr().err
