@@ -14,7 +14,7 @@ from ._jitcache import configure as _configure_jit_cache
 
 _configure_jit_cache()  # before any kernel module is imported: the cache follows the source
 
-from .controllers import Controller, make_controller, register_controller
+from .controllers import Controller, Measurement, make_controller, register_controller
 from .design import Design, DesignError, load_design
 from .scenario import Scenario, make_scenario
 from .simulate import SimResult, SimulationError, simulate, simulate_batch
@@ -42,6 +42,7 @@ __all__ = [
     "Design",
     "DesignError",
     "LinearSlipModel",
+    "Measurement",
     "OperatingPoint",
     "Road",
     "Scenario",

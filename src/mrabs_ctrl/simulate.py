@@ -116,6 +116,11 @@ class SimResult:
     wheel_radius: tuple[float, ...]
     scenario: Scenario = field(repr=False)
 
+    @property
+    def x(self) -> np.ndarray:
+        """Distance travelled [m] (alias of ``s``)."""
+        return self.s
+
 
 def _resolve_controller(design: Design, controller: Controller | str) -> Controller:
     if isinstance(controller, Controller):

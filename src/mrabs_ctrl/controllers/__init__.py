@@ -11,12 +11,13 @@ from collections.abc import Callable
 from typing import Any
 
 from ..design.params import Design
-from .protocol import Controller
+from .protocol import Controller, Measurement
 from .trivial import constant_controller, no_abs_controller
 
 __all__ = [
     "CONTROLLERS",
     "Controller",
+    "Measurement",
     "constant_controller",
     "make_controller",
     "no_abs_controller",

@@ -42,6 +42,7 @@ __all__ = [
     "M_WHEEL",
     "N_MEAS",
     "Controller",
+    "Measurement",
 ]
 
 # --- measurement vector layout (all SI) -----------------------------------------------------
@@ -64,6 +65,48 @@ N_MEAS = 16  # length of the measurement vector (spare slots are zero)
 _P = types.CPointer(types.float64)
 KERNEL_SIGNATURE = types.float64(_P, _P, _P)
 """numba signature of a controller kernel, ``double (double *g, double *state, double *meas)``."""
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a controller sees at one control sample for one wheel (SI units).
+
+    The compiled loop hands kernels the same values as a flat vector (:meth:`to_array`,
+    ``M_*`` layout); this named form is for calling :meth:`Controller.step` from Python.
+    ``speed`` is the body-speed signal (the true speed or an estimate); ``omega`` the
+    measured wheel speed (possibly encoder-quantised and noisy); ``slip`` is computed from the
+    two; ``wheel_decel`` is ``-d(omega R)/dt`` by backward difference.
+    """
+
+    t: float = 0.0  # time [s]
+    dt: float = 1e-3  # control sample time [s]
+    speed: float = 0.0  # body-speed signal [m/s]
+    omega: float = 0.0  # measured wheel speed [rad/s]
+    radius: float = 0.3  # wheel rolling radius [m]
+    slip: float = 0.0  # slip from speed and omega [-]
+    wheel_decel: float = 0.0  # wheel circumferential deceleration [m/s^2]
+    slip_ref: float = 0.0  # slip reference [-]
+    demand: float = 0.0  # driver's demand, the command's upper bound [A]
+    i_max: float = 0.0  # actuator command limit [A]
+    current: float = 0.0  # measured coil current (hydraulic: its static equivalent) [A]
+    active: bool = True  # ABS active (speed above the cut-off)
+    first: bool = False  # first sample after ABS engages
+    wheel: int = 0  # wheel index
+
+    def to_array(self) -> np.ndarray:
+        """The ``M_*`` measurement vector, shape (N_MEAS,)."""
+        m = np.zeros(N_MEAS)
+        m[M_T], m[M_DT], m[M_V], m[M_OMEGA], m[M_RADIUS] = (
+            self.t,
+            self.dt,
+            self.speed,
+            self.omega,
+            self.radius,
+        )
+        m[M_SLIP], m[M_WDECEL], m[M_SLIP_REF] = self.slip, self.wheel_decel, self.slip_ref
+        m[M_DEMAND], m[M_UMAX], m[M_CURRENT] = self.demand, self.i_max, self.current
+        m[M_ACTIVE], m[M_FIRST], m[M_WHEEL] = float(self.active), float(self.first), self.wheel
+        return m
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,17 +159,19 @@ class Controller:
         """Fresh state for one stop, shape (n_wheels, n_state)."""
         return self.initial_state.copy()
 
-    def step(self, state: np.ndarray, meas: np.ndarray, wheel: int = 0) -> tuple[float, np.ndarray]:
+    def step(
+        self, state: np.ndarray, meas: Measurement | np.ndarray, wheel: int | None = None
+    ) -> tuple[float, np.ndarray]:
         """One control sample for one wheel, from Python (the loop calls the kernel directly).
 
         Parameters
         ----------
         state : ndarray, shape (n_wheels, n_state)
             Current state; not modified.
-        meas : ndarray, shape (N_MEAS,)
-            Measurement vector (``M_*`` layout).
-        wheel : int
-            Wheel row.
+        meas : Measurement or ndarray, shape (N_MEAS,)
+            The measurement (or its ``M_*`` vector).
+        wheel : int, optional
+            Wheel row (default: ``meas.wheel`` for a Measurement, else 0).
 
         Returns
         -------
@@ -136,8 +181,13 @@ class Controller:
             The updated state (a new array).
         """
         new = np.ascontiguousarray(state, dtype=np.float64).copy()
-        m = np.zeros(N_MEAS)
-        m[: len(meas)] = meas
+        if isinstance(meas, Measurement):
+            m = meas.to_array()
+            wheel = meas.wheel if wheel is None else wheel
+        else:
+            m = np.zeros(N_MEAS)
+            m[: len(meas)] = meas
+            wheel = 0 if wheel is None else wheel
         m[M_WHEEL] = wheel
         g = np.ascontiguousarray(self.gains[wheel])
         row = np.ascontiguousarray(new[wheel])
