@@ -197,10 +197,13 @@ class Road:
     def _peak(self) -> tuple[float, float]:
         if self.model == BURCKHARDT:
             c1, c2, c3 = self.params[:3]
-            # c3 = 0: friction rises all the way (ice); else the closed form (c1 c2 > c3 is
-            # enforced by burckhardt())
-            lam = math.log(c1 * c2 / c3) / c2 if c3 > 0 else 1.0
-            lam = min(max(lam, 0.0), 1.0)
+            # friction still rising at full slip (slope c1 c2 exp(-c2) - c3 >= 0, e.g. ice
+            # with c3 = 0): the peak is at 1; else the closed form (c1 c2 > c3 is enforced
+            # by burckhardt(), so the peak is > 0)
+            if c1 * c2 * math.exp(-c2) >= c3:
+                lam = 1.0
+            else:
+                lam = min(max(math.log(c1 * c2 / c3) / c2, 0.0), 1.0)
         else:
             grid = np.linspace(0.0, 1.0, _PEAK_GRID)
             lam = float(grid[int(np.argmax(self.mu(grid)))])
