@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .design.params import CarlsonLaw, Coil, HydraulicBrake, MRBrake, PowerLaw, WheelBrake
+from .design.params import CarlsonLaw, HydraulicBrake, MRBrake, PowerLaw, WheelBrake
 
 __all__ = [
     "BP_CVISC",
@@ -380,8 +380,3 @@ def torque_curve(mr: MRBrake, omega: float = 0.0, n: int = 61) -> TorqueCurve:
 
 
 _DUMMY_HYDRAULIC = HydraulicBrake(torque_gain=1.0, p_max=1.0, lag=1.0, delay=0.0)
-
-
-def coil_time_constant(coil: Coil) -> float:
-    """``tau_e = L / R_c`` [s]."""
-    return coil.time_constant

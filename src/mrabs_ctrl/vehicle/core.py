@@ -255,8 +255,3 @@ def plant_rhs(
 def state_size(n_wheels: int) -> int:
     """Length of the plant state for ``n_wheels`` wheels."""
     return 5 + 2 * n_wheels
-
-
-def rear_lift_deceleration_value(a: float, h: float, g: float) -> float:
-    """Deceleration at which the rear wheel unloads, ``g a / h`` [m/s^2] (inf for h = 0)."""
-    return math.inf if h == 0.0 else g * a / h

@@ -17,8 +17,6 @@ from ..brake import N_BP, pack_brake
 from ..design.params import Design, G
 from ..tyre import Road, get_road
 from .core import (
-    AUX_FZ,
-    AUX_LIFT,
     N_AUX_PER_WHEEL,
     N_VP,
     N_WP,
@@ -246,7 +244,3 @@ def rear_lift_deceleration(design: Design) -> float:
         return math.inf
     th = design.resistances.grade
     return G * (math.cos(th) * geo.cg_to_front / geo.cg_height + math.sin(th))
-
-
-# re-exported for the simulator's bookkeeping
-__all__ += ["AUX_FZ", "AUX_LIFT"]
