@@ -14,7 +14,6 @@ from mrabs_ctrl.design import CarlsonLaw, MRBrake, PowerLaw, WheelBrake, load_de
 from mrabs_ctrl.errors import DesignError
 from mrabs_ctrl.magnetic import CoilDynamics, fall_time, flux_tables, rise_time, solve_flux
 from mrabs_ctrl.magnetic.brake_model import N_TABLE, brake_circuit, brake_driver, coil_model
-from mrabs_ctrl.magnetic.response import voltage_step
 
 DESIGN = load_design("motorcycle")
 WHEELS = dict(zip(DESIGN.vehicle.wheel_names, DESIGN.brakes, strict=True))
@@ -209,13 +208,9 @@ def test_full_supply_step_in_the_compiled_core_gives_the_reported_rise_and_fall(
                        cm.eddy_conductance)  # fmt: skip
     drv = brake_driver(mr)
     rise = rise_time(ref, drv)
-    # the kernel's amplifier keeps the coil current in [0, i_max] (it does not drive it
-    # negative); fall_time lets the bridge reach -i_max, which only matters with eddy
-    # currents, so the fall is compared under the kernel's limits
-    psi0 = float(np.interp(i_max := mr.driver.i_max, ref.tables.current, ref.tables.flux_linkage))
-    (fall,) = voltage_step(ref, -drv.supply_voltage, psi0, (0.1 * i_max,), limits=(0.0, i_max))
-    if eddy == "none":
-        assert fall == pytest.approx(fall_time(ref, drv), rel=1e-6)
+    # both keep the coil current in [0, i_max] (no reverse-current pulse)
+    fall = fall_time(ref, drv)
+    i_max = mr.driver.i_max
     t, i, _ = coil_drive.coil_step_response(wb, i_max, 3 * rise + 0.05, dt=2e-6)
     sim_rise = t_reach(t, i, 0.9 * i_max) - t_reach(t, i, 0.1 * i_max)
     t, i, _ = coil_drive.coil_step_response(wb, 0.0, 3 * fall + 0.05, dt=2e-6, initial=i_max)

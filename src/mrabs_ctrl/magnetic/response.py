@@ -20,7 +20,8 @@ times below are measured on it.
 Amplifier (:class:`Driver`): supply ``V_s``; an H-bridge applies ``[-V_s, V_s]``, a
 unipolar stage ``[0, V_s]`` and freewheels through a diode (``V = -V_f`` while ``i > 0``);
 an inner proportional current loop ``V = sat(R_c i_cmd + K (i_cmd - i))`` with the command
-limited to ``[0, i_max]``.
+limited to ``[0, i_max]``; the coil current itself stays in ``[0, i_max]`` too (no
+reverse-current demagnetising pulse is modelled).
 """
 
 from __future__ import annotations
@@ -166,8 +167,11 @@ def _loop_voltage(coil: CoilDynamics, drv: Driver, i_cmd: float, psi: float) -> 
 
 
 def _limits(drv: Driver) -> tuple[float, float]:
-    """Current limits of the amplifier [A]: ``[-i_max, i_max]`` (bridge), ``[0, i_max]``."""
-    return (-drv.i_max if drv.bridge else 0.0), drv.i_max
+    """Current limits of the amplifier [A]: ``[0, i_max]`` for both stages. The current loop
+    never commands a negative current (the MR torque follows ``|H|``, so a reverse current
+    would brake again); once the coil current reaches 0 the flux decays by the eddy
+    secondary alone. The compiled core keeps the same limits."""
+    return 0.0, drv.i_max
 
 
 def step_response(
