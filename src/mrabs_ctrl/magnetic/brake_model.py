@@ -141,9 +141,10 @@ def validate_brake(mr: MRBrake, source: str, path: str) -> None:
         )
 
 
+@lru_cache(maxsize=512)
 def field_at_max(mr: MRBrake) -> float:
-    """Fluid field ``H_f`` [A/m] at ``i_max`` (one circuit solve; the override's
-    ``alpha n_c i_max`` when ``alpha`` is pinned)."""
+    """Fluid field ``H_f`` [A/m] at ``i_max`` (one circuit solve, cached per brake; the
+    override's ``alpha n_c i_max`` when ``alpha`` is pinned)."""
     n, i_max = mr.coil.turns, mr.driver.i_max
     if mr.override is not None and mr.override.alpha is not None:
         return mr.override.alpha * n * i_max
