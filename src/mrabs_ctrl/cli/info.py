@@ -3,7 +3,9 @@
 ``mrabs info [DESIGN] [--road NAME] [--json]`` prints masses, static wheel loads, the friction
 peak of every road preset, each wheel's maximum brake torque against the torque that locks it
 at peak friction (the lock margin, docs/model.md#mr-brake) and the rear-lift deceleration
-(docs/model.md#vehicle-models).
+(docs/model.md#vehicle-models); then, per MR brake (:func:`mr_brake_info`), its magnetic
+circuit, coil and response at ``i_max``, drag, mass and the heating of one stop
+(docs/model.md#magnetic-circuit).
 
 ``mrabs torque-curve [DESIGN] [--wheel NAME] [--omega RAD_S] [--points N] [--json]
 [--plot FILE.png]`` prints (and plots) the MR brake torque, field and viscous parts, against
@@ -23,15 +25,17 @@ from ..brake import (
     pack_brake,
     pressure_command,
     torque_curve,
+    viscous_coefficient,
 )
 from ..design import Design, G
 from ..errors import DesignError
+from ..magnetic.summary import brake_report
 from ..tyre import ROADS, get_road
 from ..vehicle import rear_lift_deceleration, static_loads
 from ..vehicle.plant import lock_loads
 from ._common import add_design_argument, dump_json, load_design_arg, save_figure
 
-__all__ = ["design_summary", "register", "torque_curve_table"]
+__all__ = ["REPORT_SPEED", "design_summary", "mr_brake_info", "register", "torque_curve_table"]
 
 LOCK_ROAD = "asphalt_dry"
 """Default surface of the lock-torque check: docs/model.md#mr-brake asks that the front brake can
@@ -119,6 +123,136 @@ def design_summary(design: Design, road: str = LOCK_ROAD) -> dict[str, Any]:
     }
 
 
+REPORT_SPEED = 100.0 / 3.6
+"""Vehicle speed of the drag and one-stop figures of :func:`mr_brake_info`, 100 km/h [m/s]."""
+
+
+def mr_brake_info(design: Design, road: str = LOCK_ROAD) -> dict[str, dict[str, Any]]:
+    """Per MR brake: what ``mrabs info`` reports under ``mr_brakes`` (SI units).
+
+    The brake's own numbers are :func:`mrabs_ctrl.magnetic.summary.brake_report`'s (its
+    field names are the keys). Added per wheel:
+
+    - ``drag_torque_100kmh = c_visc omega``, ``drag_power_100kmh = c_visc omega^2`` at the
+      wheel speed ``omega = v / R`` of 100 km/h (:func:`mrabs_ctrl.brake.viscous_coefficient`);
+    - ``brake_mass`` (total) and ``brake_mass_parts`` (``discs``, ``steel``, ``fluid``,
+      ``copper``);
+    - ``lock_torque_at_peak = R mu* Fz_lock`` on ``road`` at the wheel's largest braking load
+      (:func:`mrabs_ctrl.vehicle.plant.lock_loads`) and ``lock_margin = field_torque_max /
+      lock_torque_at_peak``;
+    - ``stop_temperature_rise = s (m v^2 / 2) / C`` for one stop from 100 km/h: the share
+      ``s = min(Fz_lock / (m g cos(theta)), 1)`` of the kinetic energy goes adiabatically into
+      the lumped heat capacity ``C`` of the brake's parts. ``s`` is the largest share of the
+      braking the wheel carries when both wheels brake at the same friction: the motorcycle
+      front at the lift limit (all of it), the rear at rest (its static share), the quarter
+      car all of its corner mass. Rolling and air resistance, the wheels' spin energy and
+      cooling are left out (an upper bound on the mean temperature; the fluid film heats
+      first and more);
+    - ``override``: ``flag`` (an ``[mr.override]`` pins ``inductance`` or ``alpha``), the
+      pinned ``keys`` and their values (``None`` when not pinned).
+    """
+    veh = design.vehicle
+    rd = get_road(road, source="lock-torque check")
+    lock = lock_loads(design, rd)
+    weight = veh.mass * G * math.cos(design.resistances.grade)
+    out: dict[str, dict[str, Any]] = {}
+    for w, (name, wh) in enumerate(zip(veh.wheel_names, veh.wheels, strict=True)):
+        mr = design.brakes[w].mr
+        r = brake_report(mr)
+        omega = REPORT_SPEED / wh.radius
+        drag = viscous_coefficient(mr) * omega
+        t_lock = wh.radius * rd.peak_mu * float(lock.loads[w])
+        share = min(float(lock.loads[w]) / weight, 1.0)
+        energy = share * 0.5 * veh.mass * REPORT_SPEED**2
+        parts = r.mass
+        row: dict[str, Any] = {
+            k: getattr(r, k)
+            for k in (
+                "faces", "gap", "r_inner", "r_outer", "turns", "i_max", "supply_voltage",
+                "driver", "field_torque_max", "field_H_max", "field_B_max", "flux_linkage_max",
+                "inductance", "inductance_incremental", "coil_resistance", "time_constant",
+                "eddy_time_constant", "rise_time", "fall_time", "coil_power_max",
+                "heat_capacity",
+            )
+        }  # fmt: skip
+        row.update(
+            drag_torque_100kmh=drag,
+            drag_power_100kmh=drag * omega,
+            brake_mass=parts.total,
+            brake_mass_parts={
+                "discs": parts.discs,
+                "steel": parts.steel,
+                "fluid": parts.fluid,
+                "copper": parts.copper,
+            },
+            stop_energy_share=share,
+            stop_energy=energy,
+            stop_temperature_rise=energy / r.heat_capacity,
+            lock_road=rd.name,
+            lock_torque_at_peak=t_lock,
+            lock_margin=r.field_torque_max / t_lock if t_lock > 0 else math.inf,
+            override={
+                "flag": bool(r.override),
+                "keys": list(r.override),
+                "inductance": r.override_inductance,
+                "alpha": r.override_alpha,
+            },
+        )
+        out[name] = row
+    return out
+
+
+_BRAKE_ROWS = (
+    ("faces", "faces N", "-", 1, "d"),
+    ("gap", "gap h", "mm", 1e3, ".3f"),
+    ("r_inner", "inner radius r_i", "mm", 1e3, ".1f"),
+    ("r_outer", "outer radius r_o", "mm", 1e3, ".1f"),
+    ("turns", "turns n_c", "-", 1, "d"),
+    ("i_max", "current limit i_max", "A", 1, ".2f"),
+    ("supply_voltage", "supply V_s", "V", 1, ".1f"),
+    ("field_torque_max", "field torque at i_max", "N m", 1, ".1f"),
+    ("field_H_max", "fluid H at i_max", "kA/m", 1e-3, ".1f"),
+    ("field_B_max", "fluid B at i_max", "T", 1, ".3f"),
+    ("flux_linkage_max", "flux linkage at i_max", "Wb", 1, ".4f"),
+    ("inductance", "inductance (secant, i_max)", "H", 1, ".4f"),
+    ("inductance_incremental", "inductance (incr., i_max/2)", "H", 1, ".4f"),
+    ("coil_resistance", "coil resistance R_c", "Ohm", 1, ".4f"),
+    ("time_constant", "time constant L_inc/R_c", "ms", 1e3, ".1f"),
+    ("eddy_time_constant", "eddy time constant", "ms", 1e3, ".1f"),
+    ("rise_time", "rise time 10-90 % at V_s", "ms", 1e3, ".1f"),
+    ("fall_time", "fall time to 10 %", "ms", 1e3, ".1f"),
+    ("coil_power_max", "coil power at i_max", "W", 1, ".1f"),
+    ("drag_torque_100kmh", "drag torque at 100 km/h", "N m", 1, ".2f"),
+    ("drag_power_100kmh", "drag power at 100 km/h", "W", 1, ".1f"),
+    ("brake_mass", "brake mass", "kg", 1, ".2f"),
+    ("stop_temperature_rise", "one stop from 100 km/h", "K", 1, ".1f"),
+    ("lock_torque_at_peak", "lock torque R mu* Fz", "N m", 1, ".1f"),
+    ("lock_margin", "lock margin", "-", 1, ".3f"),
+)
+
+
+def _print_brakes(brakes: dict[str, dict[str, Any]]) -> None:
+    for name, b in brakes.items():
+        print()
+        print(f"  {name} MR brake ({b['driver']} driver)")
+        for key, label, unit, scale, fmt in _BRAKE_ROWS:
+            v = b[key] * scale
+            print(f"    {label:<30}{v:>12{fmt}} {unit}")
+        p = b["brake_mass_parts"]
+        print(
+            f"    {'':<30}  discs {p['discs']:.2f}, steel {p['steel']:.2f}, "
+            f"fluid {p['fluid']:.2f}, copper {p['copper']:.2f} kg"
+        )
+        print(
+            f"    {'':<30}  {100 * b['stop_energy_share']:.0f} % of (1/2) m v^2 into "
+            f"{b['heat_capacity'] / 1e3:.2f} kJ/K, adiabatic"
+        )
+        ov = b["override"]
+        if ov["flag"]:
+            pinned = ", ".join(f"{k} = {ov[k]:g}" for k in ov["keys"])
+            print(f"    OVERRIDE: [mr.override] pins {pinned} (not the magnetic circuit's)")
+
+
 def _print_summary(s: dict[str, Any]) -> None:
     d_lift = s["rear_lift_deceleration"]
     lift = (
@@ -170,10 +304,12 @@ def _print_summary(s: dict[str, Any]) -> None:
 def _info(args: argparse.Namespace) -> int:
     design = load_design_arg(args)
     summary = design_summary(design, args.road)
+    summary["mr_brakes"] = mr_brake_info(design, args.road)
     if args.json:
         dump_json(summary)
     else:
         _print_summary(summary)
+        _print_brakes(summary["mr_brakes"])
     return 0
 
 

@@ -1,25 +1,73 @@
-"""One brake's derived numbers: field, torque, inductance, response (keys as ``mrabs info``).
+"""One brake's derived numbers: field, torque, inductance, response, mass (keys as ``mrabs info``).
 
-:func:`brake_summary` runs the circuit, the tables and the coil transients once and returns
-a frozen :class:`BrakeSummary` whose field names are the report keys of the brake
-(docs/model.md#magnetic-circuit).
+- :func:`brake_summary` runs a stand-alone circuit, its tables and the coil transients once
+  and returns a frozen :class:`BrakeSummary`;
+- :func:`brake_report` does the same for a design file's brake
+  (:class:`~mrabs_ctrl.design.params.MRBrake`, its override honoured) from the tables the
+  compiled core uses (:mod:`.brake_model`), and adds the brake's mass and heat capacity;
+- :func:`brake_mass`, :func:`heat_capacity`: the parts of the brake
+  (docs/model.md#magnetic-circuit).
+
+The field names are the report keys of ``mrabs info --json``. One definition per quantity:
+``time_constant`` is ``L_inc(i_max/2) / R_c`` (the ``ideal_current`` driver's lag of the
+compiled core, eddy currents excluded), ``time_constant_63`` the 63.2 % time under the
+constant voltage ``R_c i_max`` (eddy currents included).
+
+Masses and heat capacities (lumped, at 300 K): steel 7870 kg/m^3 (ASM Handbook Vol. 1,
+1990), 434 J/(kg K) (AISI 1010); copper 385 J/(kg K); the MR fluid by the mixture rule of
+its iron volume fraction ``phi`` on pure iron (7870 kg/m^3, 447 J/(kg K)) and a hydrocarbon
+carrier taken as unused engine oil (884.1 kg/m^3, 1909 J/(kg K)): 3119 kg/m^3 at
+``phi = 0.32``, inside the 2.95-3.15 g/cm^3 of the LORD MRF-132DG data sheet. Heat data:
+F. P. Incropera, D. P. DeWitt, T. L. Bergman, A. S. Lavine, *Fundamentals of Heat and Mass
+Transfer*, 6th ed., Wiley 2007, Tables A.1 and A.5.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 from ..design.params import MRBrake
-from ..yield_law import field_volume
+from ..yield_law import field_volume, yield_stress_of_law
+from .brake_model import brake_circuit, brake_driver, brake_winding, coil_dynamics, coil_model
 from .circuit import MagneticCircuit, flux_path, solve_flux
 from .response import CoilDynamics, Driver, eddy_conductance, fall_time, rise_time, time_constant
 from .tables import FluxTables, flux_tables
 
-__all__ = ["STEEL_DENSITY", "BrakeSummary", "brake_summary"]
+__all__ = [
+    "CARRIER_DENSITY",
+    "CARRIER_SPECIFIC_HEAT",
+    "COPPER_SPECIFIC_HEAT",
+    "IRON_DENSITY",
+    "IRON_SPECIFIC_HEAT",
+    "STEEL_DENSITY",
+    "STEEL_SPECIFIC_HEAT",
+    "BrakeMass",
+    "BrakeReport",
+    "BrakeSummary",
+    "brake_mass",
+    "brake_report",
+    "brake_summary",
+    "fluid_density",
+    "heat_capacity",
+]
 
 STEEL_DENSITY = 7870.0
 """Low-carbon steel density [kg/m^3] (ASM Handbook Vol. 1, 1990: 7.87 g/cm^3)."""
+STEEL_SPECIFIC_HEAT = 434.0
+"""AISI 1010 specific heat at 300 K [J/(kg K)] (Incropera et al. 2007, Table A.1)."""
+COPPER_SPECIFIC_HEAT = 385.0
+"""Pure copper specific heat at 300 K [J/(kg K)] (Incropera et al. 2007, Table A.1)."""
+IRON_DENSITY = 7870.0
+"""Pure iron density [kg/m^3] (Incropera et al. 2007, Table A.1): the fluid's particles."""
+IRON_SPECIFIC_HEAT = 447.0
+"""Pure iron specific heat at 300 K [J/(kg K)] (Incropera et al. 2007, Table A.1)."""
+CARRIER_DENSITY = 884.1
+"""Carrier oil density [kg/m^3]: unused engine oil at 300 K (Incropera et al. 2007, Table
+A.5), standing in for MRF-132DG's hydrocarbon carrier (estimate)."""
+CARRIER_SPECIFIC_HEAT = 1909.0
+"""Carrier oil specific heat at 300 K [J/(kg K)] (Incropera et al. 2007, Table A.5)."""
 
 
 @dataclass(frozen=True)
@@ -43,7 +91,7 @@ class BrakeSummary:
     inductance: float  # secant psi / i at i_max [H]
     inductance_incremental: float  # d psi / d i at i_max / 2 [H]
     coil_resistance: float  # R_c [Ohm]
-    time_constant: float  # L / R_c (secant) [s]
+    time_constant: float  # L_inc(i_max / 2) / R_c [s]
     time_constant_63: float  # 63.2 % time at the constant voltage R_c i_max [s]
     rise_time: float  # 10-90 % of i_max at full supply [s]
     fall_time: float  # i_max to 10 % with the bridge's -V_s [s]
@@ -115,7 +163,7 @@ def brake_summary(
         inductance=tab.inductance,
         inductance_incremental=tab.inductance_incremental,
         coil_resistance=resistance,
-        time_constant=tab.inductance / resistance,
+        time_constant=tab.inductance_incremental / resistance,
         time_constant_63=time_constant(coil),
         rise_time=rise_time(coil, bridge),
         fall_time=fall_time(coil, bridge),
@@ -129,3 +177,144 @@ def brake_summary(
     if not math.isfinite(summary.rise_time):
         raise ValueError("the coil never reaches 90 % of i_max at full supply")
     return summary, tab
+
+
+def fluid_density(phi: float) -> float:
+    """MR fluid density ``phi rho_Fe + (1 - phi) rho_oil`` [kg/m^3] (mixture rule)."""
+    return phi * IRON_DENSITY + (1.0 - phi) * CARRIER_DENSITY
+
+
+def _fluid_specific_heat(phi: float) -> float:
+    """MR fluid specific heat [J/(kg K)]: the mass-weighted mean of iron and carrier."""
+    m_fe = phi * IRON_DENSITY
+    m_oil = (1.0 - phi) * CARRIER_DENSITY
+    return (m_fe * IRON_SPECIFIC_HEAT + m_oil * CARRIER_SPECIFIC_HEAT) / (m_fe + m_oil)
+
+
+@dataclass(frozen=True)
+class BrakeMass:
+    """The parts of an MR brake [kg] (shaft, hub, bearings, seals and fasteners excluded)."""
+
+    discs: float  # the N - 1 steel discs over the fluid annulus r_i .. r_o [kg]
+    steel: float  # two side plates r_i .. r_h + t_h and the housing wall over the pack [kg]
+    fluid: float  # the fluid in the N gaps [kg]
+    copper: float  # the coil's copper [kg]
+
+    @property
+    def total(self) -> float:
+        """``discs + steel + fluid + copper`` [kg]."""
+        return self.discs + self.steel + self.fluid + self.copper
+
+
+def brake_mass(mr: MRBrake) -> BrakeMass:
+    """Mass of the brake's parts from its geometry (:class:`BrakeMass`).
+
+    Discs ``(N - 1) t_d pi (r_o^2 - r_i^2) rho_s``; side plates ``2 t_p pi ((r_h + t_h)^2 -
+    r_i^2) rho_s``; housing wall ``pi ((r_h + t_h)^2 - r_h^2) l_pack rho_s`` with ``l_pack =
+    N h + (N - 1) t_d``; fluid ``N h pi (r_o^2 - r_i^2) rho_f``; copper from the winding
+    (:attr:`~.coil.CoilWinding.copper_mass`). The plates cover the whole face, so the steel
+    holds the flux path of :func:`~.circuit.flux_path` (which starts at the pack's
+    area-median radius).
+    """
+    m = mr.magnetic
+    c = brake_circuit(mr)
+    r_out = m.housing_inner_radius + m.housing_thickness
+    annulus = c.gap_area
+    discs = (mr.faces - 1) * m.disc_thickness * annulus * STEEL_DENSITY
+    plates = 2.0 * m.plate_thickness * math.pi * (r_out**2 - mr.r_inner**2)
+    wall = math.pi * (r_out**2 - m.housing_inner_radius**2) * c.pack_length
+    return BrakeMass(
+        discs=discs,
+        steel=(plates + wall) * STEEL_DENSITY,
+        fluid=c.fluid_volume * fluid_density(m.fluid_phi),
+        copper=brake_winding(mr).copper_mass,
+    )
+
+
+def heat_capacity(mr: MRBrake) -> float:
+    """Lumped heat capacity ``sum m_k c_k`` of the brake's parts [J/K] (:func:`brake_mass`)."""
+    p = brake_mass(mr)
+    return (
+        (p.discs + p.steel) * STEEL_SPECIFIC_HEAT
+        + p.fluid * _fluid_specific_heat(mr.magnetic.fluid_phi)
+        + p.copper * COPPER_SPECIFIC_HEAT
+    )
+
+
+@dataclass(frozen=True)
+class BrakeReport:
+    """A design file's MR brake at ``i_max`` (SI units; field names are report keys)."""
+
+    faces: int  # N [-]
+    gap: float  # h [m]
+    r_inner: float  # r_i [m]
+    r_outer: float  # r_o [m]
+    turns: int  # n_c [-]
+    i_max: float  # [A]
+    supply_voltage: float  # V_s [V]
+    driver: str  # the driver's kind: "bridge", "unipolar" or "ideal_current"
+    field_torque_max: float  # T_H = K_H tau_y(H_f) at i_max [N m]
+    field_H_max: float  # H_f in the fluid at i_max [A/m]
+    field_B_max: float  # B_f(H_f) in the fluid at i_max [T]
+    flux_linkage_max: float  # psi(i_max) [Wb]
+    inductance: float  # secant psi(i_max) / i_max [H]
+    inductance_incremental: float  # d psi / d i at i_max / 2 [H]
+    coil_resistance: float  # R_c at the coil's temperature [Ohm]
+    time_constant: float  # L_inc(i_max / 2) / R_c [s]
+    eddy_time_constant: float  # G_e L_inc(i_max / 2) / n_c^2 (0: no eddy currents) [s]
+    rise_time: float  # 10-90 % of i_max from rest at full supply V_s [s]
+    fall_time: float  # i_max to 10 %: -V_s (bridge), freewheel diode (unipolar) [s]
+    coil_power_max: float  # R_c i_max^2 [W]
+    mass: BrakeMass  # parts [kg]
+    heat_capacity: float  # sum m_k c_k [J/K]
+    override: tuple[str, ...]  # keys the design's [mr.override] pins ("inductance", "alpha")
+    override_inductance: float | None  # the pinned L [H]
+    override_alpha: float | None  # the pinned alpha [1/m]
+
+
+@lru_cache(maxsize=64)
+def brake_report(mr: MRBrake) -> BrakeReport:
+    """Derived numbers of a design file's MR brake (:class:`BrakeReport`).
+
+    Everything comes from the tables the compiled core uses
+    (:func:`~.brake_model.coil_model`, so an ``[mr.override]`` that pins ``inductance`` or
+    ``alpha`` is honoured and flagged), the coil transients from the python reference
+    :func:`~.response.rise_time` / :func:`~.response.fall_time` on the brake's driver
+    (:func:`~.brake_model.brake_driver`; ``ideal_current`` is measured as a bridge: the
+    physical coil at full supply). Cached per brake (a few seconds of stiff ODE each).
+    """
+    cm = coil_model(mr)
+    coil = coil_dynamics(mr)
+    drv = brake_driver(mr)
+    h_max = float(cm.h_of_i[-1])
+    ov = mr.override
+    tr = rise_time(coil, drv)
+    if not math.isfinite(tr):
+        raise ValueError("the coil never reaches 90 % of i_max at full supply")
+    return BrakeReport(
+        faces=mr.faces,
+        gap=mr.gap,
+        r_inner=mr.r_inner,
+        r_outer=mr.r_outer,
+        turns=cm.turns,
+        i_max=cm.i_max,
+        supply_voltage=mr.driver.supply_voltage,
+        driver=mr.driver.kind,
+        field_torque_max=float(field_volume(mr) * yield_stress_of_law(mr.yield_stress, h_max)),
+        field_H_max=h_max,
+        field_B_max=float(brake_circuit(mr).fluid.b(h_max)),
+        flux_linkage_max=float(cm.psi_of_i[-1]),
+        inductance=cm.inductance,
+        inductance_incremental=cm.inductance_incremental,
+        coil_resistance=cm.resistance,
+        time_constant=cm.time_constant,
+        eddy_time_constant=cm.eddy_time_constant,
+        rise_time=tr,
+        fall_time=fall_time(coil, drv),
+        coil_power_max=cm.resistance * cm.i_max**2,
+        mass=brake_mass(mr),
+        heat_capacity=heat_capacity(mr),
+        override=cm.overridden,
+        override_inductance=None if ov is None else ov.inductance,
+        override_alpha=None if ov is None else ov.alpha,
+    )
