@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -16,6 +17,7 @@ import pytest
 from mrabs_ctrl import brake
 from mrabs_ctrl.cli import main
 from mrabs_ctrl.design import G, load_design
+from mrabs_ctrl.magnetic.brake_model import brake_circuit
 from mrabs_ctrl.tyre import ROADS
 from mrabs_ctrl.vehicle import loads, rear_lift_deceleration, static_loads
 
@@ -262,3 +264,190 @@ def test_console_script_exits_2_on_bad_design() -> None:
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("mrabs info: error: no_such_design.toml")
+
+
+# ---------------------------------------------------------------------- info: MR brakes
+
+DESIGNS = Path(__file__).resolve().parents[1] / "designs"
+SHIPPED = sorted(p.stem for p in DESIGNS.glob("*.toml"))
+BRAKE_KEYS = {
+    "field_torque_max", "field_H_max", "field_B_max", "flux_linkage_max", "inductance",
+    "inductance_incremental", "coil_resistance", "time_constant", "rise_time", "fall_time",
+    "coil_power_max", "drag_torque_100kmh", "drag_power_100kmh", "brake_mass",
+    "brake_mass_parts", "stop_temperature_rise", "faces", "gap", "r_inner", "r_outer", "turns",
+    "i_max", "supply_voltage", "lock_margin", "lock_torque_at_peak", "override",
+}  # fmt: skip
+_INFO: dict[str, dict[str, Any]] = {}
+
+
+def info_json(design: str) -> dict[str, Any]:
+    """``mrabs info DESIGN --json``, run once per design."""
+    if design not in _INFO:
+        import contextlib
+        import io
+
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            assert main(["info", design, "--json"]) == 0
+        _INFO[design] = json.loads(buf.getvalue())
+    return _INFO[design]
+
+
+def test_shipped_designs_are_the_packaged_ones() -> None:
+    assert SHIPPED == ["motorcycle", "quarter_car"]
+    for name in SHIPPED:
+        assert (DESIGNS / f"{name}.toml").read_text() == (DATA / f"{name}.toml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("design", "wheels"), [("motorcycle", ["front", "rear"]), ("quarter_car", ["wheel"])]
+)
+def test_mr_brake_keys_and_inputs(design: str, wheels: list[str]) -> None:
+    s = info_json(design)
+    d = load_design(design)
+    assert list(s["mr_brakes"]) == wheels
+    for w, name in enumerate(wheels):
+        b = s["mr_brakes"][name]
+        assert BRAKE_KEYS <= set(b), BRAKE_KEYS - set(b)
+        assert set(b["brake_mass_parts"]) == {"discs", "steel", "fluid", "copper"}
+        mr = d.brakes[w].mr
+        inputs = (mr.faces, mr.gap, mr.r_inner, mr.r_outer, mr.coil.turns, mr.driver.i_max,
+                  mr.driver.supply_voltage)  # fmt: skip
+        keys = ("faces", "gap", "r_inner", "r_outer", "turns", "i_max", "supply_voltage")
+        assert tuple(b[k] for k in keys) == inputs
+        assert b["override"] == {"flag": False, "keys": [], "inductance": None, "alpha": None}
+
+
+@pytest.mark.parametrize("design", ["motorcycle", "quarter_car"])
+def test_mr_brake_numbers_against_independent_formulas(design: str) -> None:
+    from mrabs_ctrl.magnetic.brake_model import brake_winding
+    from mrabs_ctrl.magnetic.circuit import flux_path
+    from mrabs_ctrl.magnetic.summary import STEEL_DENSITY
+
+    s = info_json(design)
+    d = load_design(design)
+    mu_pk = ROADS["asphalt_dry"].peak_mu
+    m = d.vehicle.mass
+    v = 100 / 3.6
+    for w, (name, b) in enumerate(s["mr_brakes"].items()):
+        mr, wh = d.brakes[w].mr, d.vehicle.wheels[w]
+        i_max = mr.driver.i_max
+        # the packed table of the compiled core gives the same field torque
+        assert b["field_torque_max"] == pytest.approx(float(brake.field_torque(mr, i_max)), 1e-9)
+        assert b["field_torque_max"] == pytest.approx(s["wheels"][name]["max_brake_torque"])
+        assert b["field_H_max"] <= mr.coil.turns * i_max / (mr.faces * mr.gap)  # series gaps
+        assert 0.0 < b["field_B_max"] < 1.2  # MRF-132DG below its ~1.3 T saturation
+        assert b["inductance"] == pytest.approx(b["flux_linkage_max"] / i_max, rel=1e-12)
+        r_c = brake_winding(mr).resistance(mr.coil.temperature)
+        assert b["coil_resistance"] == pytest.approx(r_c, rel=1e-12)
+        assert b["time_constant"] == pytest.approx(b["inductance_incremental"] / r_c, rel=1e-12)
+        assert b["coil_power_max"] == pytest.approx(r_c * i_max**2, rel=1e-12)
+        assert b["coil_power_max"] <= mr.driver.supply_voltage * i_max  # the supply holds it
+        omega = v / wh.radius
+        drag = math.pi * mr.faces * mr.viscosity * (mr.r_outer**4 - mr.r_inner**4) / (2 * mr.gap)
+        assert b["drag_torque_100kmh"] == pytest.approx(drag * omega, rel=1e-12)
+        assert b["drag_power_100kmh"] == pytest.approx(b["drag_torque_100kmh"] * omega, 1e-12)
+        parts = b["brake_mass_parts"]
+        assert b["brake_mass"] == pytest.approx(sum(parts.values()), rel=1e-12)
+        assert parts["copper"] == pytest.approx(brake_winding(mr).copper_mass, rel=1e-12)
+        # the parts hold the whole flux path of the circuit (plus the plates inside r_m)
+        steel_path = STEEL_DENSITY * flux_path(brake_circuit(mr)).steel_volume
+        assert steel_path < parts["discs"] + parts["steel"] < 1.5 * steel_path
+        # lock torque at the largest braking load, from the load-transfer formula
+        if d.vehicle.geometry is None:
+            fz, share = m * G, 1.0
+        else:
+            d_lock = min(G * mu_pk, rear_lift_deceleration(d))
+            ld = {"front": loads(d, d_lock).front, "rear": loads(d, 0.0).rear}
+            fz, share = ld[name], {"front": 1.0, "rear": 0.5}[name]  # lift-limited; a = b
+        assert b["lock_torque_at_peak"] == pytest.approx(wh.radius * mu_pk * fz, rel=1e-12)
+        assert b["lock_margin"] == pytest.approx(b["field_torque_max"] / (wh.radius * mu_pk * fz))
+        assert b["lock_margin"] >= 1.05  # issue 9: every shipped brake locks its wheel
+        assert b["stop_energy_share"] == pytest.approx(share, rel=1e-12)
+        assert b["stop_temperature_rise"] * b["heat_capacity"] == pytest.approx(
+            share * 0.5 * m * v**2, rel=1e-12
+        )
+    # the JSON is the library's
+    from mrabs_ctrl.cli._common import to_jsonable
+    from mrabs_ctrl.cli.info import mr_brake_info
+
+    assert s["mr_brakes"] == to_jsonable(mr_brake_info(d))
+
+
+def _step_times(mr: Any) -> tuple[float, float]:
+    """Rise and fall of simulated full-supply steps of the python reference
+    (magnetic.response), measured on the sampled field current.
+
+    Rise (10-90 % from rest): ``step_response``, the closed current loop commanded to
+    ``i_max`` with a loop gain so high that the amplifier stays at ``+V_s`` until the
+    current is within 0.1 % of the command. Fall (``i_max`` to 10 %): the bridge at
+    ``-V_s`` (a loop commanded to 0 would hold the coil current at 0 instead of reversing
+    it, and with eddy currents release more slowly), integrated by fixed-step RK4 of
+    ``limited_rate``.
+    """
+    from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics, coil_model
+    from mrabs_ctrl.magnetic.response import Driver, limited_rate, step_response
+
+    coil, drv0 = coil_dynamics(mr), brake_driver(mr)
+    i_max, v_s = drv0.i_max, drv0.supply_voltage
+    drv = Driver(v_s, drv0.bridge, i_max, loop_gain=2e3)
+    up = step_response(coil, drv, i_max, t_end=1.5, n=3001)
+    t10, t90 = np.interp([0.1 * i_max, 0.9 * i_max], up.field_current, up.t)
+    psi, dt, t = float(coil_model(mr).psi_of_i[-1]), 2e-4, 0.0
+    f = lambda p: limited_rate(coil, -v_s, p, -i_max, i_max)[0]  # noqa: E731
+    i_prev = float(coil.field_current(psi))
+    while True:
+        k1 = f(psi)
+        k2 = f(psi + 0.5 * dt * k1)
+        k3 = f(psi + 0.5 * dt * k2)
+        k4 = f(psi + dt * k3)
+        psi += dt * (k1 + 2 * k2 + 2 * k3 + k4) / 6
+        t += dt
+        i_now = float(coil.field_current(psi))
+        if i_now <= 0.1 * i_max:
+            fall = t - dt * (0.1 * i_max - i_now) / (i_prev - i_now)
+            break
+        i_prev = i_now
+    return float(t90 - t10), float(fall)
+
+
+@pytest.mark.parametrize(
+    ("design", "w"), [("motorcycle", 0), ("motorcycle", 1), ("quarter_car", 0)]
+)
+def test_rise_and_fall_against_a_simulated_step(design: str, w: int) -> None:
+    b = list(info_json(design)["mr_brakes"].values())[w]
+    rise, fall = _step_times(load_design(design).brakes[w].mr)
+    assert b["rise_time"] == pytest.approx(rise, rel=0.05)
+    assert b["fall_time"] == pytest.approx(fall, rel=0.05)
+
+
+def test_override_is_flagged(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    text = (DATA / "quarter_car.toml").read_text(encoding="utf-8")
+    pin = "[brakes.wheel.mr.override]\ninductance = 0.5\nalpha = 175.0\n\n"
+    path = tmp_path / "pinned.toml"
+    path.write_text(text.replace("[brakes.wheel.hydraulic]", pin + "[brakes.wheel.hydraulic]"))
+    s = run_json(capsys, "info", str(path))
+    (b,) = s["mr_brakes"].values()
+    assert b["override"] == {"flag": True, "keys": ["inductance", "alpha"], "inductance": 0.5,
+                             "alpha": 175.0}  # fmt: skip
+    mr = load_design(path).brakes[0].mr
+    assert b["inductance"] == pytest.approx(0.5) and b["inductance_incremental"] == 0.5
+    assert b["field_H_max"] == pytest.approx(175.0 * mr.coil.turns * mr.driver.i_max)
+    assert b["field_torque_max"] == pytest.approx(float(brake.field_torque(mr, mr.driver.i_max)))
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "OVERRIDE: [mr.override] pins inductance = 0.5, alpha = 175" in out
+
+
+def test_mr_brake_human_table(capsys: pytest.CaptureFixture[str]) -> None:
+    info_json("motorcycle")  # warm the cache
+    assert main(["info", "motorcycle"]) == 0
+    out = capsys.readouterr().out
+    assert "MR brake, front wheel (bridge driver)" in out
+    assert "MR brake, rear wheel (bridge driver)" in out
+    assert "OVERRIDE" not in out
+    for label, unit in (("rise time 10-90 % at V_s", "ms"), ("brake mass", "kg"),
+                        ("drag power at 100 km/h", "W"), ("fluid H at i_max", "kA/m"),
+                        ("one stop from 100 km/h", "K"), ("lock margin", "-")):  # fmt: skip
+        assert any(line.strip().startswith(label) and line.endswith(unit)
+                   for line in out.splitlines()), label  # fmt: skip

@@ -46,7 +46,7 @@ from .brake_model import brake_circuit, brake_winding
 from .circuit import MagneticCircuit, coil_flux_of_gap_flux, flux_path, mmf_of_gap_flux, solve_flux
 from .coil import DEFAULT_FILL, CoilWinding
 from .response import eddy_conductance
-from .summary import brake_mass
+from .summary import brake_mass, full_supply_times
 
 __all__ = [
     "ENAMEL_BUILD",
@@ -174,9 +174,9 @@ def rise_time_estimate(mr: MRBrake, n: int = 257) -> float:
     the flux linkage obeys :func:`~.response.limited_rate`: while the coil current
     ``i = (i_s + k V_s)/(1 + k R_c)`` (``k = G_e / n_c^2``) is below ``i_max``,
     ``d psi/dt = (V_s - R_c i_s)/(1 + k R_c)``; at the limit ``d psi/dt = (i_max - i_s)/k``.
-    So ``t(i_s) = ∫ dpsi / (d psi/dt)`` along the static curve ``psi(i_s)``, here the
-    trapezoid rule on ``n`` gap-flux points of the exact curve (:mod:`.circuit`). No
-    override: the circuit's curve. :func:`~.response.rise_time` is the reference.
+    So ``t(i_s) = ∫ dpsi / (d psi/dt)`` along the static curve ``psi(i_s)``
+    (:func:`~.summary.full_supply_times`) on ``n`` gap-flux points of the exact curve
+    (:mod:`.circuit`; no override, no table). :func:`~.response.rise_time` is the reference.
     """
     c = brake_circuit(mr)
     n_c, i_max, v_s = mr.coil.turns, mr.driver.i_max, mr.driver.supply_voltage
@@ -187,14 +187,7 @@ def rise_time_estimate(mr: MRBrake, n: int = 257) -> float:
     phi_g = np.linspace(0.0, top, n)
     i_s = mmf_of_gap_flux(c, phi_g, path) / n_c
     psi = n_c * coil_flux_of_gap_flux(c, phi_g, path)
-    limited = i_s > i_max * (1.0 + k * r) - k * v_s
-    with np.errstate(divide="ignore"):
-        rate = np.where(limited, (i_max - i_s) / k if k > 0 else 0.0,
-                        (v_s - r * i_s) / (1.0 + k * r))  # fmt: skip
-    slow = 1.0 / np.maximum(rate, 1e-300)
-    t = np.concatenate(([0.0], np.cumsum(0.5 * (slow[1:] + slow[:-1]) * np.diff(psi))))
-    t10, t90 = np.interp([0.1 * i_max, 0.9 * i_max], i_s, t)
-    return float(t90 - t10)
+    return full_supply_times(i_s, psi, r, k, v_s, i_max, mr.driver.kind != "unipolar")[0]
 
 
 @dataclass(frozen=True)

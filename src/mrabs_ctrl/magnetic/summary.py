@@ -28,11 +28,21 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
+import numpy as np
+
 from ..design.params import MRBrake
 from ..yield_law import field_volume, yield_stress_of_law
-from .brake_model import brake_circuit, brake_driver, brake_winding, coil_dynamics, coil_model
+from .brake_model import brake_circuit, brake_winding, coil_model
 from .circuit import MagneticCircuit, flux_path, solve_flux
-from .response import CoilDynamics, Driver, eddy_conductance, fall_time, rise_time, time_constant
+from .response import (
+    FREEWHEEL_VOLTAGE,
+    CoilDynamics,
+    Driver,
+    eddy_conductance,
+    fall_time,
+    rise_time,
+    time_constant,
+)
 from .tables import FluxTables, flux_tables
 
 __all__ = [
@@ -50,6 +60,7 @@ __all__ = [
     "brake_report",
     "brake_summary",
     "fluid_density",
+    "full_supply_times",
     "heat_capacity",
 ]
 
@@ -272,6 +283,65 @@ class BrakeReport:
     override_alpha: float | None  # the pinned alpha [1/m]
 
 
+def full_supply_times(
+    current: np.ndarray,
+    psi: np.ndarray,
+    resistance: float,
+    k_eddy: float,
+    supply_voltage: float,
+    i_max: float,
+    bridge: bool = True,
+    n: int = 4097,
+) -> tuple[float, float]:
+    """Full-supply rise and fall times [s] of a coil by quadrature along its static curve.
+
+    The flux linkage obeys :func:`~.response.limited_rate` at a constant terminal voltage
+    ``V`` with the amplifier's current limits ``[i_lo, i_max]``: while the coil current
+    ``i = (i_s + k V)/(1 + k R_c)`` (``k = G_e / n_c^2``) lies within them,
+    ``d psi/dt = (V - R_c i_s)/(1 + k R_c)``; at a limit ``i_l``, ``d psi/dt = (i_l - i_s)/k``.
+    So ``t = ∫ d psi / (d psi/dt)`` along ``psi(i_s)`` (trapezoid rule on ``n`` points,
+    ``psi`` linear between the given points, as the compiled core interpolates it).
+
+    Rise: 10–90 % of ``i_max`` from rest at ``V = V_s``. Fall: ``i_max`` to 10 % at
+    ``V = -V_s``, ``i_lo = -i_max`` (bridge) or through the freewheel diode ``V = -V_f``,
+    ``i_lo = 0`` (unipolar). :func:`~.response.rise_time` / :func:`~.response.fall_time`
+    integrate the same equations with ``solve_ivp`` (the reference).
+
+    Parameters
+    ----------
+    current, psi : ndarray, shape (m,)
+        The static curve ``psi(i_s)`` [A], [Wb], increasing from 0 to at least ``i_max``.
+    resistance, k_eddy, supply_voltage, i_max
+        ``R_c`` [Ohm], ``G_e / n_c^2`` [S], ``V_s`` [V], current limit [A].
+    """
+    r, k = resistance, k_eddy
+    i_s = np.linspace(0.0, i_max, n)
+    ps = np.interp(i_s, current, psi)
+
+    def slowness(volt: float, i_lo: float) -> np.ndarray:
+        """``1 / |d psi/dt|`` [s/Wb] at each ``i_s`` (inf where the flux stops)."""
+        i = (i_s + k * volt) / (1.0 + k * r)
+        free = (volt - r * i_s) / (1.0 + k * r)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rate = np.where(
+                i > i_max, (i_max - i_s) / k, np.where(i < i_lo, (i_lo - i_s) / k, free)
+            )
+            return 1.0 / np.abs(rate)
+
+    def segments(slow: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            return 0.5 * (slow[1:] + slow[:-1]) * np.diff(ps)
+
+    i_lo = -i_max if bridge else 0.0
+    up = np.concatenate(([0.0], np.cumsum(segments(slowness(supply_voltage, i_lo)))))
+    t10, t90 = np.interp([0.1 * i_max, 0.9 * i_max], i_s, up)
+    volt = -supply_voltage if bridge else -FREEWHEEL_VOLTAGE
+    # the fall runs down from psi(i_max): time to each i_s, accumulated from the top
+    down = np.concatenate((np.cumsum(segments(slowness(volt, i_lo))[::-1])[::-1], [0.0]))
+    fall = float(np.interp(0.1 * i_max, i_s, down))
+    return float(t90 - t10), fall
+
+
 @lru_cache(maxsize=64)
 def brake_report(mr: MRBrake) -> BrakeReport:
     """Derived numbers of a design file's MR brake (:class:`BrakeReport`).
@@ -279,16 +349,17 @@ def brake_report(mr: MRBrake) -> BrakeReport:
     Everything comes from the tables the compiled core uses
     (:func:`~.brake_model.coil_model`, so an ``[mr.override]`` that pins ``inductance`` or
     ``alpha`` is honoured and flagged), the coil transients from the python reference
-    :func:`~.response.rise_time` / :func:`~.response.fall_time` on the brake's driver
-    (:func:`~.brake_model.brake_driver`; ``ideal_current`` is measured as a bridge: the
-    physical coil at full supply). Cached per brake (a few seconds of stiff ODE each).
+    :func:`full_supply_times` on those tables and the brake's driver (``ideal_current`` is
+    measured as a bridge: the physical coil at full supply; ``unipolar`` falls through its
+    freewheel diode). Cached per brake.
     """
     cm = coil_model(mr)
-    coil = coil_dynamics(mr)
-    drv = brake_driver(mr)
     h_max = float(cm.h_of_i[-1])
     ov = mr.override
-    tr = rise_time(coil, drv)
+    k = cm.eddy_conductance / cm.turns**2
+    tr, tf = full_supply_times(cm.current, cm.psi_of_i, cm.resistance, k,
+                               mr.driver.supply_voltage, cm.i_max,
+                               mr.driver.kind != "unipolar")  # fmt: skip
     if not math.isfinite(tr):
         raise ValueError("the coil never reaches 90 % of i_max at full supply")
     return BrakeReport(
@@ -310,7 +381,7 @@ def brake_report(mr: MRBrake) -> BrakeReport:
         time_constant=cm.time_constant,
         eddy_time_constant=cm.eddy_time_constant,
         rise_time=tr,
-        fall_time=fall_time(coil, drv),
+        fall_time=tf,
         coil_power_max=cm.resistance * cm.i_max**2,
         mass=brake_mass(mr),
         heat_capacity=heat_capacity(mr),
