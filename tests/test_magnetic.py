@@ -305,3 +305,75 @@ def test_sizing_reaches_the_torque_and_fits() -> None:
     # the plates carry the target flux at 1.5 T at the pack's area-median radius
     sol = solve_flux(sb.circuit, sb.mmf)
     assert float(np.max(np.abs(sol.b_steel))) < 1.6
+
+
+# --- sizing and summary ---------------------------------------------------------------------
+
+
+def test_sizing_mmf_is_the_circuit_root() -> None:
+    # the explicit MMF (yield law inverted, mmf(Phi_gap)) against root-finding on solve_flux
+    from mrabs_ctrl.magnetic.sizing import size_for_torque
+
+    mr = MRBrake(8, 0.05, 0.11, 1e-3, 0.112, CarlsonLaw(0.32), None, None, None, None)
+    sb = size_for_torque(mr, front(), 880.0, 20.0, 0.02)
+    k_h = 2 * math.pi * 8 / 3 * (0.11**3 - 0.05**3)
+    h = float(solve_flux(sb.circuit, sb.mmf).h_fluid)
+    assert k_h * float(yield_stress(mr, h)) == pytest.approx(880.0, rel=1e-9)
+    with pytest.raises(ValueError, match="saturated field torque"):
+        size_for_torque(mr, front(), 2000.0, 20.0, 0.02)  # K_H * 47 kPa = 1730 N m at most
+
+
+@pytest.mark.parametrize(("design", "w"), [("motorcycle", 1), ("quarter_car", 0)])
+def test_full_supply_times_against_the_ode_reference(design: str, w: int) -> None:
+    # quadrature along the tables (brake_report) and along the circuit (the sizing's
+    # estimate) against solve_ivp at rtol 1e-11 (response.rise_time / fall_time)
+    from mrabs_ctrl.design import load_design
+    from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics
+    from mrabs_ctrl.magnetic.sizing import rise_time_estimate
+    from mrabs_ctrl.magnetic.summary import brake_report
+
+    mr = load_design(design).brakes[w].mr
+    rep = brake_report(mr)
+    coil, drv = coil_dynamics(mr), brake_driver(mr)
+    assert rep.rise_time == pytest.approx(rise_time(coil, drv), rel=1e-3)
+    assert rep.fall_time == pytest.approx(fall_time(coil, drv), rel=1e-3)
+    assert rise_time_estimate(mr) == pytest.approx(rep.rise_time, rel=1e-3)
+    from mrabs_ctrl.magnetic.brake_model import coil_model
+
+    cm = coil_model(mr)
+    d_psi = np.diff(np.interp([0.1 * cm.i_max, 0.9 * cm.i_max], cm.current, cm.psi_of_i))[0]
+    assert rep.rise_time >= d_psi / drv.supply_voltage  # the flux is built at <= V_s
+
+
+def test_full_supply_times_linear_closed_form() -> None:
+    # linear coil psi = L i, no eddy: rise tau ln((1 - 0.1 a)/(1 - 0.9 a)), a = R i / V
+    from mrabs_ctrl.magnetic.summary import full_supply_times
+
+    l_c, r, vs, i_max = 0.3, 2.0, 24.0, 6.0
+    cur = np.linspace(0.0, i_max, 3)
+    tau, a = l_c / r, r * i_max / vs
+    rise, fall = full_supply_times(cur, l_c * cur, r, 0.0, vs, i_max)
+    assert rise == pytest.approx(tau * math.log((1 - 0.1 * a) / (1 - 0.9 * a)), rel=1e-6)
+    assert fall == pytest.approx(tau * math.log((i_max + vs / r) / (0.1 * i_max + vs / r)), 1e-6)
+    _, free = full_supply_times(cur, l_c * cur, r, 0.0, vs, i_max, bridge=False)
+    assert free == pytest.approx(tau * math.log((i_max + 0.7 / r) / (0.1 * i_max + 0.7 / r)), 1e-6)
+
+
+def test_brake_mass_by_hand() -> None:
+    from mrabs_ctrl.design import load_design
+    from mrabs_ctrl.magnetic.summary import brake_mass, fluid_density, heat_capacity
+
+    mr = load_design("motorcycle").brakes[0].mr
+    m = mr.magnetic
+    p = brake_mass(mr)
+    annulus = math.pi * (0.11**2 - 0.05**2)
+    assert p.discs == pytest.approx(7 * 0.002 * annulus * 7870, rel=1e-12)
+    assert p.fluid == pytest.approx(8 * 0.001 * annulus * fluid_density(0.32), rel=1e-12)
+    r_out = m.housing_inner_radius + m.housing_thickness
+    plates = 2 * m.plate_thickness * math.pi * (r_out**2 - 0.05**2)
+    wall = math.pi * (r_out**2 - m.housing_inner_radius**2) * (8 * 0.001 + 7 * 0.002)
+    assert p.steel == pytest.approx((plates + wall) * 7870, rel=1e-12)
+    assert p.total == pytest.approx(p.discs + p.steel + p.fluid + p.copper, rel=1e-15)
+    assert 2950 <= fluid_density(0.32) <= 3150  # LORD MRF-132DG: 2.95-3.15 g/cm^3
+    # heat capacity between all-copper (385) and all-oil (1909 J/(kg K)) bounds
+    assert 385 * p.total < heat_capacity(mr) < 1909 * p.total

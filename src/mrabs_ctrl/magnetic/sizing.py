@@ -341,16 +341,19 @@ def size_brake(
         )
     bounds = [(2, faces_max), (r_min, r_min + room), (5e-3, room), (w_lo, w_hi)]
     n_eval = [0]
+    least = dict.fromkeys(("max_outer_radius", "max_width", "max_mass", "supply_voltage"), math.inf)
 
     def objective(x: np.ndarray) -> float:
         n_eval[0] += 1
         try:
             mr = _candidate(base, torque, int(round(x[0])), x[1], x[2], x[3], v_s, i_m)
-        except ValueError:
-            return 2.0 * PENALTY
+        except ValueError:  # torque out of reach: worse than any limit missed
+            return 1e3 * PENALTY
         viol = _violations(mr, r_env, max_width, max_mass)
+        for key, v in viol.items():
+            least[key] = min(least[key], v)
         if any(viol.values()):
-            return PENALTY * (1.0 + sum(viol.values()))
+            return PENALTY * (1.0 + min(sum(viol.values()), 100.0))
         return rise_time_estimate(mr) if minimise == "rise_time" else brake_mass(mr).total
 
     res = differential_evolution(objective, bounds, integrality=[True, False, False, False],
@@ -365,8 +368,11 @@ def size_brake(
             "max_outer_radius or faces_max, lower the torque, or give a larger budget",
         ) from None  # fmt: skip
     viol = _violations(mr, r_env, max_width, max_mass)
-    worst = max(viol, key=viol.__getitem__)
-    if viol[worst] > 0:
+    if any(viol.values()):
+        # blame the limit that no candidate met (else the best candidate's worst)
+        unmet = {k: v for k, v in least.items() if 0 < v < math.inf}
+        blame = unmet or viol
+        worst = max(blame, key=blame.__getitem__)
         value = {"max_outer_radius": r_env, "max_width": max_width, "max_mass": max_mass,
                  "supply_voltage": v_s}[worst]  # fmt: skip
         raise SizingError(worst, f"{value:g}", _FIXES[worst])
