@@ -4,6 +4,7 @@ objective moves the right way, infeasible targets exit 2 and write nothing."""
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +87,17 @@ def test_torque_target_and_mass_limit(capsys: pytest.CaptureFixture[str], tmp_pa
     assert s["turns"] == mr.coil.turns and s["faces"] == mr.faces
 
 
+def test_drag_limit(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "d.toml"
+    s = run_size(capsys, "motorcycle", "-o", str(path), "--max-drag", "20", *ENVELOPE)
+    d = load_design(path)
+    mr, radius = d.brakes[0].mr, d.vehicle.wheels[0].radius
+    omega = (100 / 3.6) / radius
+    drag = math.pi * mr.faces * mr.viscosity * (mr.r_outer**4 - mr.r_inner**4) / (2 * mr.gap)
+    assert drag * omega <= 20.0
+    assert s["drag_torque_100kmh"] == pytest.approx(drag * omega, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
@@ -93,6 +105,7 @@ def test_torque_target_and_mass_limit(capsys: pytest.CaptureFixture[str], tmp_pa
         (["--lock-margin", "8"], "--lock-margin 8"),
         (["--max-mass", "1"], "--max-mass 1"),
         (["--supply-voltage", "0.05"], "--supply-voltage 0.05"),
+        (["--max-drag", "0.5"], "--max-drag 0.5"),
     ],
 )
 def test_infeasible_exits_2_and_writes_nothing(

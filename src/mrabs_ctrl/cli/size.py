@@ -2,7 +2,7 @@
 
 ``mrabs size [DESIGN] -o OUT.toml [--wheel NAME] [--torque N_M | --lock-margin X]
 [--road NAME] [--supply-voltage V] [--i-max A] [--max-outer-radius M] [--max-width M]
-[--max-mass KG] [--min-inner-radius M] [--faces-max N] [--minimise rise_time|mass]
+[--max-mass KG] [--max-drag N_M] [--min-inner-radius M] [--faces-max N] [--minimise rise_time|mass]
 [--maxiter N] [--popsize N] [--seed N] [--name NAME] [--overwrite] [--json]``
 
 The wheel's brake is replaced by :func:`mrabs_ctrl.magnetic.sizing.size_brake`'s result
@@ -21,6 +21,7 @@ import math
 import re
 from typing import Any
 
+from ..brake import viscous_coefficient
 from ..design.params import WheelBrake
 from ..design.write import save_design
 from ..errors import InputError
@@ -28,7 +29,7 @@ from ..magnetic.sizing import MINIMISE, SizingError, size_brake
 from ..tyre import get_road
 from ..vehicle.plant import lock_loads
 from ._common import add_design_argument, dump_json, load_design_arg
-from .info import LOCK_ROAD
+from .info import LOCK_ROAD, REPORT_SPEED
 
 __all__ = ["DEFAULT_LOCK_MARGIN", "register", "size_design"]
 
@@ -61,6 +62,9 @@ def size_design(args: argparse.Namespace) -> dict[str, Any]:
         torque, given = margin * t_lock, ("lock_margin", f"{margin:g}")
     base = design.brakes[w].mr
     kw = {k: getattr(args, k) for k in _OPTIONS if getattr(args, k) is not None}
+    omega = REPORT_SPEED / veh.wheels[w].radius
+    if args.max_drag is not None:  # drag torque at 100 km/h -> N m s
+        kw["max_drag_coefficient"] = args.max_drag / omega
     try:
         res = size_brake(base, torque, maxiter=args.maxiter, popsize=args.popsize,
                          seed=args.seed, **kw)  # fmt: skip
@@ -70,6 +74,8 @@ def size_design(args: argparse.Namespace) -> dict[str, Any]:
             problem = re.sub(rf"\b{name}\b", _flag(name), problem)
         if exc.parameter == "torque":
             what = f"{_flag(given[0])} {given[1]} (field torque {torque:.1f} N m)"
+        elif exc.parameter == "max_drag_coefficient":
+            what = f"--max-drag {args.max_drag:g} (N m at 100 km/h)"
         else:
             what = f"{_flag(exc.parameter)} {exc.value}"
         raise InputError(f"{what}: {problem}") from None
@@ -104,6 +110,7 @@ def size_design(args: argparse.Namespace) -> dict[str, Any]:
         "i_max": mr.driver.i_max,
         "supply_voltage": mr.driver.supply_voltage,
         "rise_time_estimate": res.rise_time,
+        "drag_torque_100kmh": viscous_coefficient(mr) * omega,
         "brake_mass": res.mass,
         "evaluations": res.evaluations,
     }
@@ -127,6 +134,7 @@ def _size(args: argparse.Namespace) -> int:
         ("axial width", f"{out['width'] * 1e3:.1f}", "mm"),
         ("rise time 10-90 % at V_s", f"{out['rise_time_estimate'] * 1e3:.1f}", "ms"),
         ("brake mass", f"{out['brake_mass']:.2f}", "kg"),
+        ("drag torque at 100 km/h", f"{out['drag_torque_100kmh']:.2f}", "N m"),
     )
     for label, value, unit in rows:
         print(f"  {label:<26}{value!s:>16} {unit}")
@@ -174,6 +182,9 @@ def register(subparsers: Any) -> None:
                    help="axial width limit, pack + 2 plates [m] (default: none)")  # fmt: skip
     p.add_argument("--max-mass", type=_positive_float, metavar="KG",
                    help="brake mass limit [kg] (default: none)")  # fmt: skip
+    p.add_argument("--max-drag", type=_positive_float, metavar="N_M",
+                   help="off-state drag torque limit at 100 km/h [N m] (default: none)",
+                   )  # fmt: skip
     p.add_argument("--min-inner-radius", type=_positive_float, metavar="M",
                    help="smallest inner radius r_i [m] (default: the base brake's)")  # fmt: skip
     p.add_argument("--faces-max", type=int, metavar="N", help="most fluid gaps (default 16)")

@@ -33,6 +33,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import differential_evolution
 
+from ..brake import viscous_coefficient
 from ..design.params import CarlsonLaw, Coil, CoilDriver, MRBrake, PowerLaw
 from ..errors import InputError
 from ..yield_law import (
@@ -236,8 +237,8 @@ def _candidate(base: MRBrake, torque: float, faces: int, r_inner: float, width: 
     return replace(mr, magnetic=mag, coil=coil, driver=drv, override=None)
 
 
-def _violations(mr: MRBrake, max_outer_radius: float, max_width: float,
-                max_mass: float) -> dict[str, float]:  # fmt: skip
+def _violations(mr: MRBrake, max_outer_radius: float, max_width: float, max_mass: float,
+                max_drag: float) -> dict[str, float]:  # fmt: skip
     """Relative excess of each limit (0 when met), keyed by the argument to change."""
     m = mr.magnetic
     outer = m.housing_inner_radius + m.housing_thickness
@@ -248,6 +249,7 @@ def _violations(mr: MRBrake, max_outer_radius: float, max_width: float,
         "max_width": max(width / max_width - 1.0, 0.0),
         "max_mass": max(brake_mass(mr).total / max_mass - 1.0, 0.0),
         "supply_voltage": max(v_rc / mr.driver.supply_voltage - 1.0, 0.0),
+        "max_drag_coefficient": max(viscous_coefficient(mr) / max_drag - 1.0, 0.0),
     }
 
 
@@ -259,6 +261,8 @@ _FIXES = {
     "max_mass": "every brake found that reaches the torque is heavier; raise it or lower the "
     "torque",
     "supply_voltage": "is below R_c i_max of every brake found; raise it or lower i_max",
+    "max_drag_coefficient": "every brake found that reaches the torque drags more off-state "
+    "(pi N mu_p (r_o^4 - r_i^4) / (2 h)); raise it or lower the torque",
 }
 
 PENALTY = 1e6
@@ -274,6 +278,7 @@ def size_brake(
     max_outer_radius: float | None = None,
     max_width: float = math.inf,
     max_mass: float = math.inf,
+    max_drag_coefficient: float = math.inf,
     min_inner_radius: float | None = None,
     faces_max: int = 16,
     minimise: str = "rise_time",
@@ -294,8 +299,9 @@ def size_brake(
         ``V_s`` [V] and the current limit [A] (default: the base driver's).
     max_outer_radius : float, optional
         Envelope: housing outer radius ``r_h + t_h`` [m] (default: the base brake's).
-    max_width, max_mass : float
-        Envelope: axial width ``l_pack + 2 t_p`` [m]; brake mass [kg] (default: none).
+    max_width, max_mass, max_drag_coefficient : float
+        Envelope: axial width ``l_pack + 2 t_p`` [m]; brake mass [kg]; off-state viscous
+        drag per wheel speed [N m s] (default: none).
     min_inner_radius : float, optional
         Smallest ``r_i`` (shaft and hub) [m] (default: the base brake's).
     faces_max : int
@@ -341,7 +347,7 @@ def size_brake(
         )
     bounds = [(2, faces_max), (r_min, r_min + room), (5e-3, room), (w_lo, w_hi)]
     n_eval = [0]
-    least = dict.fromkeys(("max_outer_radius", "max_width", "max_mass", "supply_voltage"), math.inf)
+    least = dict.fromkeys(_FIXES, math.inf)
 
     def objective(x: np.ndarray) -> float:
         n_eval[0] += 1
@@ -349,7 +355,7 @@ def size_brake(
             mr = _candidate(base, torque, int(round(x[0])), x[1], x[2], x[3], v_s, i_m)
         except ValueError:  # torque out of reach: worse than any limit missed
             return 1e3 * PENALTY
-        viol = _violations(mr, r_env, max_width, max_mass)
+        viol = _violations(mr, r_env, max_width, max_mass, max_drag_coefficient)
         for key, v in viol.items():
             least[key] = min(least[key], v)
         if any(viol.values()):
@@ -367,14 +373,15 @@ def size_brake(
             "torque", f"{torque:g} N m", "no candidate reached it within the envelope; raise "
             "max_outer_radius or faces_max, lower the torque, or give a larger budget",
         ) from None  # fmt: skip
-    viol = _violations(mr, r_env, max_width, max_mass)
+    viol = _violations(mr, r_env, max_width, max_mass, max_drag_coefficient)
     if any(viol.values()):
         # blame the limit that no candidate met (else the best candidate's worst)
         unmet = {k: v for k, v in least.items() if 0 < v < math.inf}
         blame = unmet or viol
         worst = max(blame, key=blame.__getitem__)
         value = {"max_outer_radius": r_env, "max_width": max_width, "max_mass": max_mass,
-                 "supply_voltage": v_s}[worst]  # fmt: skip
+                 "supply_voltage": v_s,
+                 "max_drag_coefficient": max_drag_coefficient}[worst]  # fmt: skip
         raise SizingError(worst, f"{value:g}", _FIXES[worst])
     mag = mr.magnetic
     return SizingResult(
