@@ -15,6 +15,7 @@ coil current from 0 to ``I_max`` (:func:`mrabs_ctrl.brake.torque_curve`).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from typing import Any
 
@@ -125,31 +126,31 @@ def design_summary(design: Design, road: str = LOCK_ROAD) -> dict[str, Any]:
 
 REPORT_SPEED = 100.0 / 3.6
 """Vehicle speed of the drag and one-stop figures of :func:`mr_brake_info`, 100 km/h [m/s]."""
+_REPORT_KEYS = ("faces", "gap", "r_inner", "r_outer", "turns", "i_max", "supply_voltage",
+                "driver", "field_torque_max", "field_H_max", "field_B_max", "flux_linkage_max",
+                "inductance", "inductance_incremental", "coil_resistance", "time_constant",
+                "eddy_time_constant", "rise_time", "fall_time", "coil_power_max",
+                "heat_capacity")  # fmt: skip
+""":class:`~mrabs_ctrl.magnetic.summary.BrakeReport` fields reported as they are."""
 
 
 def mr_brake_info(design: Design, road: str = LOCK_ROAD) -> dict[str, dict[str, Any]]:
     """Per MR brake: what ``mrabs info`` reports under ``mr_brakes`` (SI units).
 
-    The brake's own numbers are :func:`mrabs_ctrl.magnetic.summary.brake_report`'s (its
-    field names are the keys). Added per wheel:
+    The brake's own numbers are :func:`mrabs_ctrl.magnetic.summary.brake_report`'s. Added:
+    ``drag_torque_100kmh = c omega`` and ``drag_power_100kmh = c omega^2`` at ``omega = v/R``
+    of 100 km/h (``c``: :func:`mrabs_ctrl.brake.viscous_coefficient`); ``brake_mass`` and
+    its ``brake_mass_parts``; ``lock_torque_at_peak = R mu* Fz`` on ``road`` at the wheel's
+    largest braking load (:func:`mrabs_ctrl.vehicle.plant.lock_loads`) and ``lock_margin =
+    field_torque_max / lock_torque_at_peak``; ``override`` (``flag``, pinned ``keys``, values).
 
-    - ``drag_torque_100kmh = c_visc omega``, ``drag_power_100kmh = c_visc omega^2`` at the
-      wheel speed ``omega = v / R`` of 100 km/h (:func:`mrabs_ctrl.brake.viscous_coefficient`);
-    - ``brake_mass`` (total) and ``brake_mass_parts`` (``discs``, ``steel``, ``fluid``,
-      ``copper``);
-    - ``lock_torque_at_peak = R mu* Fz_lock`` on ``road`` at the wheel's largest braking load
-      (:func:`mrabs_ctrl.vehicle.plant.lock_loads`) and ``lock_margin = field_torque_max /
-      lock_torque_at_peak``;
-    - ``stop_temperature_rise = s (m v^2 / 2) / C`` for one stop from 100 km/h: the share
-      ``s = min(Fz_lock / (m g cos(theta)), 1)`` of the kinetic energy goes adiabatically into
-      the lumped heat capacity ``C`` of the brake's parts. ``s`` is the largest share of the
-      braking the wheel carries when both wheels brake at the same friction: the motorcycle
-      front at the lift limit (all of it), the rear at rest (its static share), the quarter
-      car all of its corner mass. Rolling and air resistance, the wheels' spin energy and
-      cooling are left out (an upper bound on the mean temperature; the fluid film heats
-      first and more);
-    - ``override``: ``flag`` (an ``[mr.override]`` pins ``inductance`` or ``alpha``), the
-      pinned ``keys`` and their values (``None`` when not pinned).
+    ``stop_temperature_rise = s (m v^2/2) / C`` for one stop from 100 km/h: the share
+    ``s = min(Fz_lock / (m g cos(theta)), 1)`` of the kinetic energy goes adiabatically into
+    the lumped heat capacity ``C`` of the brake's parts. ``s`` is the largest share of the
+    braking the wheel carries when both wheels brake at the same friction (the motorcycle
+    front at the lift limit: all; the rear at rest: its static share; the quarter car: all).
+    Rolling and air resistance, spin energy and cooling are left out: an upper bound on the
+    mean temperature rise (the fluid film heats first and more).
     """
     veh = design.vehicle
     rd = get_road(road, source="lock-torque check")
@@ -165,26 +166,12 @@ def mr_brake_info(design: Design, road: str = LOCK_ROAD) -> dict[str, dict[str, 
         share = min(float(lock.loads[w]) / weight, 1.0)
         energy = share * 0.5 * veh.mass * REPORT_SPEED**2
         parts = r.mass
-        row: dict[str, Any] = {
-            k: getattr(r, k)
-            for k in (
-                "faces", "gap", "r_inner", "r_outer", "turns", "i_max", "supply_voltage",
-                "driver", "field_torque_max", "field_H_max", "field_B_max", "flux_linkage_max",
-                "inductance", "inductance_incremental", "coil_resistance", "time_constant",
-                "eddy_time_constant", "rise_time", "fall_time", "coil_power_max",
-                "heat_capacity",
-            )
-        }  # fmt: skip
+        row: dict[str, Any] = {k: getattr(r, k) for k in _REPORT_KEYS}
         row.update(
             drag_torque_100kmh=drag,
             drag_power_100kmh=drag * omega,
             brake_mass=parts.total,
-            brake_mass_parts={
-                "discs": parts.discs,
-                "steel": parts.steel,
-                "fluid": parts.fluid,
-                "copper": parts.copper,
-            },
+            brake_mass_parts=dataclasses.asdict(parts),
             stop_energy_share=share,
             stop_energy=energy,
             stop_temperature_rise=energy / r.heat_capacity,
@@ -234,7 +221,7 @@ _BRAKE_ROWS = (
 def _print_brakes(brakes: dict[str, dict[str, Any]]) -> None:
     for name, b in brakes.items():
         print()
-        print(f"  {name} MR brake ({b['driver']} driver)")
+        print(f"  MR brake, {name} wheel ({b['driver']} driver)")
         for key, label, unit, scale, fmt in _BRAKE_ROWS:
             v = b[key] * scale
             print(f"    {label:<30}{v:>12{fmt}} {unit}")
