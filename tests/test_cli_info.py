@@ -374,16 +374,17 @@ def test_mr_brake_numbers_against_independent_formulas(design: str) -> None:
     assert s["mr_brakes"] == to_jsonable(mr_brake_info(d))
 
 
-def _step_times(mr: Any) -> tuple[float, float]:
-    """Rise and fall of simulated full-supply steps of the python reference
-    (magnetic.response), measured on the sampled field current.
+def _step_times(mr: Any) -> tuple[float, float, float]:
+    """Rise, fall and demagnetising fall of simulated full-supply steps of the python
+    reference (magnetic.response), measured on the sampled field current.
 
     Rise (10-90 % from rest): ``step_response``, the closed current loop commanded to
     ``i_max`` with a loop gain so high that the amplifier stays at ``+V_s`` until the
-    current is within 0.1 % of the command. Fall (``i_max`` to 10 %): the bridge at
-    ``-V_s`` (a loop commanded to 0 would hold the coil current at 0 instead of reversing
-    it, and with eddy currents release more slowly), integrated by fixed-step RK4 of
-    ``limited_rate``.
+    current is within 0.1 % of the command. Fall (``i_max`` to 10 %): the same loop
+    commanded to 0, so the bridge applies ``-V_s`` until the coil current reaches 0 and then
+    holds it there (the amplifier's current limits are ``[0, i_max]``) while the eddy
+    currents decay. Demagnetising fall: ``-V_s`` held with the current allowed down to
+    ``-i_max``, fixed-step RK4 of ``limited_rate``.
     """
     from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics, coil_model
     from mrabs_ctrl.magnetic.response import Driver, limited_rate, step_response
@@ -393,7 +394,13 @@ def _step_times(mr: Any) -> tuple[float, float]:
     drv = Driver(v_s, drv0.bridge, i_max, loop_gain=2e3)
     up = step_response(coil, drv, i_max, t_end=1.5, n=3001)
     t10, t90 = np.interp([0.1 * i_max, 0.9 * i_max], up.field_current, up.t)
-    psi, dt, t = float(coil_model(mr).psi_of_i[-1]), 2e-4, 0.0
+    psi_top = float(coil_model(mr).psi_of_i[-1])
+    down = step_response(coil, drv, 0.0, t_end=2.0, psi0=psi_top, n=8001)
+    k = int(np.argmax(down.field_current <= 0.1 * i_max))
+    t_a, t_b = down.t[k - 1], down.t[k]
+    i_a, i_b = down.field_current[k - 1], down.field_current[k]
+    fall = t_a + (t_b - t_a) * (i_a - 0.1 * i_max) / (i_a - i_b)
+    psi, dt, t = psi_top, 2e-4, 0.0
     f = lambda p: limited_rate(coil, -v_s, p, -i_max, i_max)[0]  # noqa: E731
     i_prev = float(coil.field_current(psi))
     while True:
@@ -405,10 +412,10 @@ def _step_times(mr: Any) -> tuple[float, float]:
         t += dt
         i_now = float(coil.field_current(psi))
         if i_now <= 0.1 * i_max:
-            fall = t - dt * (0.1 * i_max - i_now) / (i_prev - i_now)
+            demag = t - dt * (0.1 * i_max - i_now) / (i_prev - i_now)
             break
         i_prev = i_now
-    return float(t90 - t10), float(fall)
+    return float(t90 - t10), float(fall), float(demag)
 
 
 @pytest.mark.parametrize(
@@ -416,9 +423,12 @@ def _step_times(mr: Any) -> tuple[float, float]:
 )
 def test_rise_and_fall_against_a_simulated_step(design: str, w: int) -> None:
     b = list(info_json(design)["mr_brakes"].values())[w]
-    rise, fall = _step_times(load_design(design).brakes[w].mr)
+    rise, fall, demag = _step_times(load_design(design).brakes[w].mr)
     assert b["rise_time"] == pytest.approx(rise, rel=0.05)
     assert b["fall_time"] == pytest.approx(fall, rel=0.05)
+    assert b["fall_time_demagnetising"] == pytest.approx(demag, rel=0.05)
+    # solid steel: the eddy secondary makes the release with the current held at 0 slower
+    assert b["fall_time"] > b["fall_time_demagnetising"]
 
 
 def test_override_is_flagged(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:

@@ -129,7 +129,8 @@ REPORT_SPEED = 100.0 / 3.6
 _REPORT_KEYS = ("faces", "gap", "r_inner", "r_outer", "turns", "i_max", "supply_voltage",
                 "driver", "field_torque_max", "field_H_max", "field_B_max", "flux_linkage_max",
                 "inductance", "inductance_incremental", "coil_resistance", "time_constant",
-                "eddy_time_constant", "rise_time", "fall_time", "coil_power_max",
+                "eddy_time_constant", "rise_time", "fall_time", "fall_time_demagnetising",
+                "coil_power_max",
                 "heat_capacity")  # fmt: skip
 """:class:`~mrabs_ctrl.magnetic.summary.BrakeReport` fields reported as they are."""
 
@@ -207,7 +208,8 @@ _BRAKE_ROWS = (
     ("time_constant", "time constant L_inc/R_c", "ms", 1e3, ".1f"),
     ("eddy_time_constant", "eddy time constant", "ms", 1e3, ".1f"),
     ("rise_time", "rise time 10-90 % at V_s", "ms", 1e3, ".1f"),
-    ("fall_time", "fall time to 10 %", "ms", 1e3, ".1f"),
+    ("fall_time", "fall time to 10 % at -V_s", "ms", 1e3, ".1f"),
+    ("fall_time_demagnetising", "  with a pulse to -i_max", "ms", 1e3, ".1f"),
     ("coil_power_max", "coil power at i_max", "W", 1, ".1f"),
     ("drag_torque_100kmh", "drag torque at 100 km/h", "N m", 1, ".2f"),
     ("drag_power_100kmh", "drag power at 100 km/h", "W", 1, ".1f"),

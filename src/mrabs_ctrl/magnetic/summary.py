@@ -275,6 +275,7 @@ class BrakeReport:
     eddy_time_constant: float  # G_e L_inc(i_max / 2) / n_c^2 (0: no eddy currents) [s]
     rise_time: float  # 10-90 % of i_max from rest at full supply V_s [s]
     fall_time: float  # i_max to 10 %: -V_s (bridge), freewheel diode (unipolar) [s]
+    fall_time_demagnetising: float  # the bridge's fall if it drove the coil to -i_max [s]
     coil_power_max: float  # R_c i_max^2 [W]
     mass: BrakeMass  # parts [kg]
     heat_capacity: float  # sum m_k c_k [J/K]
@@ -292,6 +293,7 @@ def full_supply_times(
     i_max: float,
     bridge: bool = True,
     n: int = 4097,
+    demagnetise: bool = False,
 ) -> tuple[float, float]:
     """Full-supply rise and fall times [s] of a coil by quadrature along its static curve.
 
@@ -303,8 +305,10 @@ def full_supply_times(
     ``psi`` linear between the given points, as the compiled core interpolates it).
 
     Rise: 10–90 % of ``i_max`` from rest at ``V = V_s``. Fall: ``i_max`` to 10 % at
-    ``V = -V_s``, ``i_lo = -i_max`` (bridge) or through the freewheel diode ``V = -V_f``,
-    ``i_lo = 0`` (unipolar). :func:`~.response.rise_time` / :func:`~.response.fall_time`
+    ``V = -V_s`` (bridge) or through the freewheel diode ``V = -V_f`` (unipolar), with the
+    amplifier's ``i_lo = 0`` (the toolbox's amplifier and compiled core never drive the coil
+    current negative); ``demagnetise=True`` lets the bridge drive it to ``i_lo = -i_max``
+    (a demagnetising pulse, faster with eddy currents; not used by the simulator). :func:`~.response.rise_time` / :func:`~.response.fall_time`
     integrate the same equations with ``solve_ivp`` (the reference).
 
     Parameters
@@ -332,7 +336,7 @@ def full_supply_times(
         with np.errstate(invalid="ignore"):
             return 0.5 * (slow[1:] + slow[:-1]) * np.diff(ps)
 
-    i_lo = -i_max if bridge else 0.0
+    i_lo = -i_max if (bridge and demagnetise) else 0.0
     up = np.concatenate(([0.0], np.cumsum(segments(slowness(supply_voltage, i_lo)))))
     t10, t90 = np.interp([0.1 * i_max, 0.9 * i_max], i_s, up)
     volt = -supply_voltage if bridge else -FREEWHEEL_VOLTAGE
@@ -357,9 +361,10 @@ def brake_report(mr: MRBrake) -> BrakeReport:
     h_max = float(cm.h_of_i[-1])
     ov = mr.override
     k = cm.eddy_conductance / cm.turns**2
-    tr, tf = full_supply_times(cm.current, cm.psi_of_i, cm.resistance, k,
-                               mr.driver.supply_voltage, cm.i_max,
-                               mr.driver.kind != "unipolar")  # fmt: skip
+    args = (cm.current, cm.psi_of_i, cm.resistance, k, mr.driver.supply_voltage, cm.i_max,
+            mr.driver.kind != "unipolar")  # fmt: skip
+    tr, tf = full_supply_times(*args)
+    tf_demag = full_supply_times(*args, demagnetise=True)[1]
     if not math.isfinite(tr):
         raise ValueError("the coil never reaches 90 % of i_max at full supply")
     return BrakeReport(
@@ -382,6 +387,7 @@ def brake_report(mr: MRBrake) -> BrakeReport:
         eddy_time_constant=cm.eddy_time_constant,
         rise_time=tr,
         fall_time=tf,
+        fall_time_demagnetising=tf_demag,
         coil_power_max=cm.resistance * cm.i_max**2,
         mass=brake_mass(mr),
         heat_capacity=heat_capacity(mr),
