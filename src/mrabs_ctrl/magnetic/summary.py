@@ -308,7 +308,8 @@ def full_supply_times(
     ``V = -V_s`` (bridge) or through the freewheel diode ``V = -V_f`` (unipolar), with the
     amplifier's ``i_lo = 0`` (the toolbox's amplifier and compiled core never drive the coil
     current negative); ``demagnetise=True`` lets the bridge drive it to ``i_lo = -i_max``
-    (a demagnetising pulse, faster with eddy currents; not used by the simulator). :func:`~.response.rise_time` / :func:`~.response.fall_time`
+    (a demagnetising pulse, faster with eddy currents; not used by the simulator).
+    :func:`~.response.rise_time` / :func:`~.response.fall_time`
     integrate the same equations with ``solve_ivp`` (the reference).
 
     Parameters
