@@ -4,13 +4,17 @@ operating-point maps, and the figures."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import control
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from _margins import check_margins, response
 from mrabs_ctrl.analysis import (
+    GM_MIN_DB,
+    PM_MIN,
     bode,
     closed_loop,
     dc_gain_vs_speed,
@@ -32,7 +36,47 @@ from mrabs_ctrl.plots.linear import (
     step_figure,
 )
 
-PI = control.tf([20.0, 400.0], [1.0, 0.0])  # kp = 20 A, ki = 400 A/s
+PM_DESIGN = 60.0
+"""Phase margin the stable point's PI is designed for [deg] (the spec's 45 deg plus room)."""
+
+
+def pi_cancelling_the_coil(model, pm=PM_DESIGN):
+    """PI ``kp (1 + 1/(T_i s))`` with its zero on the coil pole, ``T_i = tau``, and the
+    crossover where the phase margin is ``pm``: ``L = (kp / tau) P_slip e^{-sT} / s``, whose
+    phase falls monotonically (the slip pole and the delay), so the crossover is one root.
+
+    Returns ``(C, w_c)``."""
+    ti = model.time_constant
+    shape = control.tf([ti, 1.0], [ti, 0.0]) * model.tf  # L / kp
+
+    def pm_at(w):  # 180 deg + arg L, continued from w -> 0 (-90 deg: the integrator)
+        ws = np.geomspace(1e-3, w, 400)
+        ph = np.unwrap(np.angle(response(shape, ws)))
+        return 180.0 + math.degrees(ph[-1])
+
+    wc = brentq(lambda w: pm_at(w) - pm, 1e-2, 1e3, xtol=1e-12)
+    kp = 1.0 / abs(complex(response(shape, wc)))
+    return control.tf([kp, kp / ti], [1.0, 0.0]), wc
+
+
+def pi_holding_the_peak(model):
+    """PI for the open-loop unstable plant past the friction peak,
+    ``P = K / ((s - a)(tau s + 1))`` (``a > 0``, no delay), in closed form.
+
+    The plant's phase, ``-180 deg + atan(w/a) - atan(w tau)``, rises above -180 deg by at most
+    ``phi = atan(w*/a) - atan(w* tau)`` at ``w* = sqrt(a/tau)`` (positive only for
+    ``a tau < 1``: a coil slower than the unstable slip pole leaves no PI a stable loop).
+    The PI ``kp (s + z)/s`` spends half of ``phi`` on its integral lag,
+    ``z = w* tan(phi/2)``, and ``|L(j w*)| = 1`` sets ``kp``: phase margin ``phi/2`` at ``w*``.
+
+    Returns ``(C, w*, phi/2 [deg])``."""
+    a, tau = model.slip_pole, model.time_constant
+    assert 0.0 < a * tau < 1.0, "no PI holds this point"
+    w = math.sqrt(a / tau)
+    phi = math.atan(w / a) - math.atan(w * tau)
+    shape = control.tf([1.0, w * math.tan(phi / 2.0)], [1.0, 0.0])
+    kp = 1.0 / abs(complex(response(shape * model.tf, w)))
+    return kp * shape, w, math.degrees(phi / 2.0)
 
 
 @pytest.fixture(scope="module")
@@ -45,21 +89,34 @@ def unstable_model(qc):
     return linearize(qc, speed=20.0, slip=0.3)
 
 
-def test_loop_is_controller_times_plant(stable_model):
-    L = loop(stable_model, PI)
+@pytest.fixture(scope="module")
+def pi_stable(stable_model):
+    return pi_cancelling_the_coil(stable_model)[0]
+
+
+@pytest.fixture(scope="module")
+def pi_peak(unstable_model):
+    return pi_holding_the_peak(unstable_model)[0]
+
+
+def test_loop_is_controller_times_plant(stable_model, pi_stable):
+    L = loop(stable_model, pi_stable)
     s = 1j * np.array([1.0, 30.0, 300.0])
-    np.testing.assert_allclose(L(s), PI(s) * stable_model.tf(s), rtol=1e-9)
-    T = closed_loop(stable_model, PI)
+    np.testing.assert_allclose(L(s), pi_stable(s) * stable_model.tf(s), rtol=1e-9)
+    T = closed_loop(stable_model, pi_stable)
     np.testing.assert_allclose(T(s), L(s) / (1.0 + L(s)), rtol=1e-9)
 
 
 @pytest.mark.parametrize("which", ["stable_model", "unstable_model"])
-def test_margins_agree_with_an_independent_root_search(which, request):
+def test_margins_agree_with_an_independent_root_search(which, request, pi_peak):
     """The reported margins are where a root search of |L(jw)| - 1 and of the unwrapped
     phase + 180 deg finds the crossovers, the closed-loop poles decide stability, and a
-    gain just past the margin destabilises the loop (tests/_margins.py)."""
+    gain just past the margin destabilises the loop (tests/_margins.py).
+
+    One PI for both points: the closed-form PI of the point past the peak
+    (:func:`pi_holding_the_peak`), which also holds the stable point."""
     model = request.getfixturevalue(which)
-    L = loop(model, PI)
+    L = loop(model, pi_peak)
     m = margins(L)
     ind = check_margins(L, m)
     assert m.closed_loop_stable  # this PI holds both points, also past the friction peak
@@ -77,29 +134,51 @@ def test_margins_agree_with_an_independent_root_search(which, request):
     b = bode(L, np.array([m.wcp]))
     assert b.magnitude_db[0] == pytest.approx(0.0, abs=1e-5)
     assert (b.phase_deg[0] + 180.0) % 360.0 == pytest.approx(ind.pm[0] % 360.0, abs=1e-4)
+    if which == "unstable_model":  # the closed-form design: PM phi/2 at w* = sqrt(a/tau)
+        _, w_star, pm_half = pi_holding_the_peak(model)
+        assert m.wcp == pytest.approx(w_star, rel=1e-9)
+        assert m.pm == pytest.approx(pm_half, abs=1e-6)
 
 
-def test_margins_of_the_stable_pi_loop(stable_model):
-    m = margins(loop(stable_model, PI))
+def test_margins_of_the_stable_pi_loop(stable_model, pi_stable):
+    """The coil-cancelling PI: with ``T_i = tau`` the loop is ``kp K e^{-sT} / (tau s (s - a))``,
+    so its phase margin is ``90 deg - atan(w_c/|a|)`` less the Padé delay's lag at the
+    crossover, in closed form (the design found ``w_c`` by a root search on the model)."""
+    _, wc = pi_cancelling_the_coil(stable_model)
+    m = margins(loop(stable_model, pi_stable))
     assert m.closed_loop_stable
-    assert 60.0 < m.pm < 90.0  # a well-damped design at 20 m/s
-    assert m.gm_db > 6.0  # the delay gives a finite gain margin
-    assert 30.0 < m.wcp < 60.0
+    assert m.wcp == pytest.approx(wc, rel=1e-7)
+    a = stable_model.slip_pole
+    pade = control.tf(*control.pade(stable_model.delay, stable_model.delay_order))
+    lag = -math.degrees(np.angle(complex(response(pade, wc))))
+    assert m.pm == pytest.approx(90.0 - math.degrees(math.atan(wc / -a)) - lag, abs=1e-6)
+    assert m.pm == pytest.approx(PM_DESIGN, abs=1e-6) and m.pm >= PM_MIN  # well damped
+    assert GM_MIN_DB < m.gm_db < math.inf and m.wcg > m.wcp  # the delay gives a finite GM
 
 
-def test_nyquist_criterion(stable_model, unstable_model):
+def test_nyquist_criterion(stable_model, unstable_model, pi_stable, pi_peak):
     """Z = N + P equals the closed loop's right-half-plane poles, also for the unstable
-    open loop past the friction peak (P = 1, stabilised by enough PI gain: N = -1)."""
-    for model in (stable_model, unstable_model):
-        for gain in (1.0, 0.05):
-            L = loop(model, gain * PI)
+    open loop past the friction peak (P = 1, stabilised by enough PI gain: N = -1).
+
+    Each loop at its design gain, halfway to its gain margin (``sqrt(gm)``, still stable)
+    and a factor 2 past it (unstable: up for the stable point, down past the peak, where
+    too little gain leaves the slip pole unstable)."""
+    for model, pi in ((stable_model, pi_stable), (unstable_model, pi_peak)):
+        gm = margins(loop(model, pi)).gm
+        past = gm * (2.0 if gm > 1.0 else 0.5)
+        for gain in (1.0, math.sqrt(gm), past):
+            L = loop(model, gain * pi)
             n = nyquist(L)
             rhp = int(np.sum(control.feedback(L, 1).poles().real > 0))
             assert n.closed_loop_unstable == rhp
             assert n.closed_loop_unstable == n.encirclements + n.open_loop_unstable
-    assert nyquist(loop(unstable_model, PI)).open_loop_unstable == 1
-    assert nyquist(loop(unstable_model, PI)).encirclements == -1
-    assert nyquist(loop(unstable_model, 0.05 * PI)).closed_loop_unstable > 0  # too little gain
+            assert (rhp > 0) == (gain == past)
+    assert nyquist(loop(stable_model, pi_stable)).encirclements == 0
+    assert nyquist(loop(unstable_model, pi_peak)).open_loop_unstable == 1
+    assert nyquist(loop(unstable_model, pi_peak)).encirclements == -1
+    # the coil-cancelling PI of the stable point cannot hold the point past the peak: its
+    # zero 1/tau is far above the Routh bound z < (1 - a tau)(K kp - a) / (tau K kp)
+    assert nyquist(loop(unstable_model, pi_stable)).closed_loop_unstable > 0
 
 
 def test_bode_matches_the_transfer_function(stable_model):
@@ -123,14 +202,16 @@ def test_bode_matches_the_transfer_function(stable_model):
         bode(stable_model.plant, w, output=5)
 
 
-def test_step_response_and_poles(stable_model, unstable_model):
-    st = step(stable_model, 0.5, amplitude=-0.05)
+def test_step_response_and_poles(stable_model, unstable_model, pi_stable):
+    # ten coil time constants (the slowest pole): the lag has decayed to e^-10
+    t_end = 10.0 * stable_model.time_constant
+    st = step(stable_model, t_end, amplitude=-0.05)
     assert st.stable
     assert st.output[-1] == pytest.approx(-0.05 * stable_model.dc_gain, rel=1e-3)
     assert st.info["SettlingTime"] > 0
     ref = control.step_response(stable_model.tf, st.time)
     np.testing.assert_allclose(st.output, -0.05 * ref.outputs, rtol=1e-7, atol=1e-15)
-    cl = step(closed_loop(stable_model, PI), 0.5)
+    cl = step(closed_loop(stable_model, pi_stable), t_end)
     assert cl.output[-1] == pytest.approx(1.0, rel=1e-2)  # integral action
     un = step(unstable_model, 0.2)
     assert not un.stable and un.info == {}
@@ -144,13 +225,13 @@ def test_step_response_and_poles(stable_model, unstable_model):
     assert not poles_zeros(unstable_model).stable
 
 
-def test_mimo_channel_selection(mc):
+def test_mimo_channel_selection(mc, pi_stable):
     mimo = linearize_mimo(mc, speed=20.0, slips=0.08, road="asphalt_wet")
     b = bode(mimo.plant, np.array([10.0]), output=1, input=1)
     assert (b.input, b.output) == ("i_cmd_rear", "slip_rear")
-    L = loop(mimo.plant, PI)  # the first channel
+    L = loop(mimo.plant, pi_stable)  # the first channel
     s = 1j * 10.0
-    assert L(s) == pytest.approx(PI(s) * control.tf(mimo.plant[0, 0])(s), rel=1e-9)
+    assert L(s) == pytest.approx(pi_stable(s) * control.tf(mimo.plant[0, 0])(s), rel=1e-9)
 
 
 def test_pole_map(qc, mc):
@@ -208,18 +289,20 @@ def _png_ok(path):
 
 
 @pytest.mark.slow  # seven figures (~4 s); quick: test_compare's figures
-def test_figures_are_written(tmp_path, qc, stable_model, unstable_model):
-    L = loop(stable_model, PI)
+def test_figures_are_written(tmp_path, qc, stable_model, unstable_model, pi_stable, pi_peak):
+    L = loop(stable_model, pi_stable)
     figs = {
         "bode": bode_figure(
             {"plant": bode(stable_model), "loop": bode(L)}, margins(L), title="PI loop"
         ),
         "bode_single": bode_figure(bode(unstable_model)),
-        "step": step_figure([step(stable_model, 0.3), step(closed_loop(stable_model, PI), 0.3)]),
+        "step": step_figure(
+            [step(stable_model, 0.3), step(closed_loop(stable_model, pi_stable), 0.3)]
+        ),
         "pz": pole_zero_figure(
             {"stable": poles_zeros(stable_model), "unstable": poles_zeros(unstable_model)}
         ),
-        "nyquist": nyquist_figure(nyquist(loop(unstable_model, PI))),
+        "nyquist": nyquist_figure(nyquist(loop(unstable_model, pi_peak))),
         "poles": pole_map_figure(
             pole_map(qc, speeds=[10.0, 30.0], slips=np.linspace(0.02, 0.4, 12))
         ),

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..linear.model import LinearSlipModel
+from ..linear.transfer import clean_tf
 
 LTI = control.StateSpace | control.TransferFunction
 
@@ -46,10 +47,12 @@ def loop(plant: LinearSlipModel | LTI, controller: LTI | float) -> LTI:
     Returns
     -------
     control.TransferFunction or control.StateSpace
+        A transfer function when the plant is a model or a state space (converted without
+        the round-off zeros at numerical infinity: :func:`mrabs_ctrl.linear.transfer.clean_tf`).
     """
     p = _siso(plant)
     if isinstance(p, control.StateSpace):
-        p = control.tf(p)
+        p = clean_tf(p)
     L = controller * p
     L.name = f"L_{p.name}"
     return L
@@ -136,11 +139,13 @@ def margins(loop_sys: LinearSlipModel | LTI) -> Margins:
     -------
     Margins
         Closed-loop stability from the roots of the characteristic polynomial
-        ``den(L) + num(L)``.
+        ``den(L) + num(L)``. ``L`` is first cleared of numerically infinite zeros
+        (:func:`mrabs_ctrl.linear.transfer.clean_tf`), at which python-control would
+        otherwise find phase crossovers that the loop does not have.
     """
     L = _siso(loop_sys)
-    gm, pm, sm, wpc, wgc, wms = control.stability_margins(L)
-    tf = control.tf(L)
+    tf = clean_tf(L)
+    gm, pm, sm, wpc, wgc, wms = control.stability_margins(tf)
     num = np.atleast_1d(np.squeeze(tf.num[0][0]))
     den = np.atleast_1d(np.squeeze(tf.den[0][0]))
     stable = bool(np.all(np.real(np.roots(np.polyadd(den, num))) < 0.0))

@@ -12,13 +12,12 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
-from ..brake import BP_IMAX, mr_field_torque_kernel
 from ..design.params import Design
 from ..errors import InfeasibleOperatingPointError, InputError
 from ..linear.build import linearize
 from ..linear.checks import _check_other_slip, _check_slip, _check_speed, _wheel_index
 from ..linear.frozen import _plant_params
-from ..linear.operating_point import _max_field_torque, _required, _slips_of
+from ..linear.operating_point import _max_field_torque, _required, _slips_of, _static_actuator
 from ..linear.pole import _slip_pole_pp
 from ..tyre import Road
 
@@ -132,13 +131,8 @@ def pole_map(
             t_field = req["t_field"]
             lifted[i, j] = bool(req["lifted"][w])
             feasible[i, j] = all(0.0 < t_field[k] < t_max[k] for k in range(pp.n_wheels))
-            if feasible[i, j]:
-                current[i, j] = brentq(
-                    lambda x, t=t_field[w]: mr_field_torque_kernel(pp.bp, w, x) - t,
-                    0.0,
-                    pp.bp[w, BP_IMAX],
-                    xtol=1e-12,
-                )
+            if feasible[i, j]:  # the operating point's own solve (linearize's current)
+                current[i, j] = _static_actuator(pp, w, float(t_field[w]))[0]
     boundary = np.full(n_v, np.nan)
     for i, v in enumerate(v_grid):
         change = np.nonzero(np.diff(np.sign(pole[i])) > 0)[0]

@@ -13,6 +13,7 @@ import control
 import numpy as np
 
 from ..linear.model import LinearSlipModel
+from ..linear.transfer import clean_tf
 from .loops import LTI, _siso
 
 
@@ -170,13 +171,18 @@ class PolesZeros:
 
 
 def poles_zeros(sys: LinearSlipModel | LTI) -> PolesZeros:
-    """Poles and zeros of a system (a model: of its ``i_cmd -> slip`` channel)."""
+    """Poles and zeros of a system (a model: of its ``i_cmd -> slip`` channel).
+
+    The poles are python-control's (``control.pole_zero_map``); the zeros are those of the
+    transfer function without numerically infinite roots
+    (:func:`mrabs_ctrl.linear.transfer.clean_tf`): a state-space conversion's round-off
+    leading coefficient is not a zero of the model.
+    """
     g = _siso(sys)
     pz = control.pole_zero_map(g)
     poles = np.asarray(pz.poles, dtype=complex)
-    return PolesZeros(
-        poles, np.asarray(pz.zeros, dtype=complex), bool(np.all(poles.real < 0.0)), g.name
-    )
+    zeros = np.asarray(clean_tf(g).zeros(), dtype=complex)
+    return PolesZeros(poles, zeros, bool(np.all(poles.real < 0.0)), g.name)
 
 
 @dataclass(frozen=True, eq=False)

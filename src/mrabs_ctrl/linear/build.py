@@ -24,6 +24,7 @@ from .frozen import FD_STEP, _actuator_scale, _plant_params, _slip_nlsys
 from .model import LinearSlipModel, MimoSlipModel, OperatingPoint
 from .operating_point import _operating_points, _slips_of, _time_constant
 from .pole import slip_dynamics_coefficients
+from .transfer import clean_tf
 
 
 def _mr_state(pp: PlantParams, w: int, op: OperatingPoint) -> float | None:
@@ -230,7 +231,7 @@ def linearize(
         b = float(A[0, 1] / k_state) if k_state != 0.0 else math.nan
     act = "p" if pp.brake == "hydraulic" else "i"
     wname = pp.wheel_names[w]
-    tf = control.tf(control.ss(A, B, C[:1], D[:1]))
+    tf = clean_tf(control.ss(A, B, C[:1], D[:1]))  # no round-off zero at -1e15 rad/s
     if delay > 0.0 and delay_order > 0:
         tf = tf * control.tf(*control.pade(delay, delay_order))
     tf = control.tf(
