@@ -27,6 +27,7 @@ from mrabs_ctrl.linear import (
     linearize_mimo,
     slip_dynamics_coefficients,
     slip_pole,
+    transfer,
 )
 from mrabs_ctrl.magnetic.brake_model import coil_model
 from mrabs_ctrl.tyre import get_road
@@ -454,6 +455,39 @@ def test_signals_tf_and_dc_gain(qc):
     assert m.dc_gain == pytest.approx(-b * k / a, rel=1e-10)
     assert float(np.real(control.dcgain(m.tf))) == pytest.approx(m.dc_gain, rel=1e-10)
     np.testing.assert_allclose(np.sort(m.poles.real), np.sort([a, -1.0 / tau]), rtol=1e-10)
+
+
+def test_no_numerically_infinite_zeros(qc, mc):
+    """The slip-and-coil channel is ``b k / tau / ((s - a)(s + 1/tau))``: no zero. The model's
+    transfer function has none, on every method and wheel, though the state-space
+    conversion leaves a round-off leading coefficient (``control.tf(ss)``: ``7e-15 s + 8.1``
+    for the motorcycle's front wheel), a zero near -1e15 rad/s that clean_tf removes."""
+    for design, wheel, kw in ((qc, None, {}), (qc, None, {"method": "numerical"}),
+                              (mc, "front", {}), (mc, "rear", {})):  # fmt: skip
+        m = linearize(design, wheel, speed=20.0, slip=0.08, road="asphalt_wet", **kw)
+        a, tau = m.slip_pole, m.time_constant
+        k = m.slip_gain * m.operating_point.brake_gain / tau
+        assert m.tf.zeros().size == 0, (wheel, kw, m.tf)
+        np.testing.assert_allclose(np.squeeze(m.tf.num[0][0]), k, rtol=1e-6)
+        np.testing.assert_allclose(m.tf.den[0][0], [1.0, 1.0 / tau - a, -a / tau], rtol=1e-6)
+    # the threshold, on analytic polynomials with the frequency scale rho = 10 rad/s:
+    # (s + 10)(s + 1e4) keeps its zero 1e3 rho out; a leading coefficient putting a root
+    # at 1e8 rho is kept, one at 1e10 rho (beyond rho / INFINITE_ROOT_RTOL) is dropped
+    rho, rtol = 10.0, transfer.INFINITE_ROOT_RTOL
+    far = np.polymul([1.0, rho], [1.0, 1e3 * rho])
+    np.testing.assert_array_equal(transfer.trim_infinite_roots(far, rho), far)
+    for factor, kept in ((1e1, True), (1e-1, False)):
+        lead = rtol * factor / rho  # root of lead s + 1 near -1 / lead = -rho / (rtol factor)
+        out = transfer.trim_infinite_roots([lead, 1.0], rho)
+        np.testing.assert_array_equal(out, [lead, 1.0] if kept else [1.0])
+    np.testing.assert_array_equal(transfer.trim_infinite_roots([0.0, 0.0], rho), [0.0])
+    # a transfer function: its poles set rho; a genuine zero at -1e5 rad/s stays exact
+    g = control.tf([1e-5, 1.0], [1.0, 11.0, 10.0])
+    assert transfer.clean_tf(g).zeros() == pytest.approx([-1e5], rel=1e-12)
+    g = control.tf([1.8e-15, 5.9], [1.0, 11.0, 10.0], name="g", inputs="u", outputs="y")
+    c = transfer.clean_tf(g)
+    assert c.zeros().size == 0 and (c.name, c.input_labels, c.output_labels) == ("g", ["u"], ["y"])
+    np.testing.assert_allclose(c(1j * 3.0), g(1j * 3.0), rtol=1e-12)
 
 
 def test_pade_delay(qc):
