@@ -6,12 +6,14 @@
 # and an equilibrium slip `lam0`, the current command `i_cmd` reaches the slip through the
 # coil lag `1/(tau s + 1)`, the brake gain `dT_b/di` and the slip dynamics `b/(s - a)`.
 # The slip pole `a` is stable below the friction peak and unstable past it, and scales with
-# `1/v`. Here we linearise the packaged quarter car, draw the Bode plot of a PI loop, read
-# its margins, and see why the classical margins need the Nyquist criterion past the peak.
+# `1/v`. Here we linearise the packaged quarter car, derive a PI from the model, draw the
+# Bode plot of its loop, read its margins, and see why the classical margins need the
+# Nyquist criterion past the peak, and how little room the coil's lag leaves a PI there.
 #
 # Figures go to the folder in `MRABS_EXAMPLE_OUT` (default: a new temporary folder).
 
 # %%
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -19,6 +21,7 @@ from pathlib import Path
 import control
 import matplotlib
 import numpy as np
+from scipy.optimize import brentq
 
 matplotlib.use("Agg")  # files only; remove to show figures interactively
 
@@ -50,13 +53,35 @@ print(f"DC gain i_cmd -> slip = {model.dc_gain:.4f} 1/A; states {model.plant.sta
 print(model.tf)
 
 # %% [markdown]
-# ## A PI loop and its margins
+# ## A PI from the model, and its margins
 #
-# `C(s) = kp + ki/s` on the slip error, `L = C P`. The 2 ms Padé delay (a 1 ms sample-and-
-# hold is about half a sample of delay, plus computation) gives the gain margin.
+# `C(s) = kp (1 + 1/(T_i s))` on the slip error, `L = C P`. The coil is the slow pole
+# (`tau` is about a tenth of a second, the slip pole some 60 1/s), so the PI's zero goes on
+# it, `T_i = tau`: the loop is then `kp K e^{-sT} / (tau s (s - a))`, whose phase falls
+# monotonically with frequency, and the crossover is where the phase margin is the target.
+# The 2 ms Padé delay (a 1 ms sample-and-hold is about half a sample of delay, plus
+# computation) gives the gain margin.
 
 # %%
-pi = control.tf([20.0, 400.0], [1.0, 0.0])  # kp = 20 A, ki = 400 A/s
+PM_TARGET = 60.0  # [deg], the 45 deg spec plus room
+tau = model.time_constant
+shape = control.tf([tau, 1.0], [tau, 0.0]) * model.tf  # L / kp
+
+
+def phase_margin(w):
+    """180 deg + arg L(jw) [deg], the phase continued from w -> 0 (the integrator's -90)."""
+    ws = np.geomspace(1e-3, w, 400)
+    return 180.0 + np.degrees(np.unwrap(np.angle(shape(1j * ws))))[-1]
+
+
+wc = brentq(lambda w: phase_margin(w) - PM_TARGET, 1e-2, 1e3)
+kp = 1.0 / abs(shape(1j * wc))
+ki = kp / tau
+print(
+    f"PI from the model: kp = {kp:.5g} A, ki = {ki:.5g} A/s "
+    f"(zero on the coil pole, crossover {wc:.2f} rad/s for PM {PM_TARGET:g} deg)"
+)
+pi = control.tf([kp, ki], [1.0, 0.0])
 L = loop(model, pi)
 m = margins(L)
 print(
@@ -67,7 +92,7 @@ omega = np.logspace(-1, 4, 200 if SHORT else 1000)
 fig = bode_figure(
     {"plant i_cmd → slip": bode(model, omega), "loop C·P": bode(L, omega)},
     m,
-    title="Quarter car, 20 m/s, slip 0.08, PI kp = 20 ki = 400",
+    title=f"Quarter car, 20 m/s, slip 0.08, PI kp = {kp:.0f} A, ki = {ki:.0f} A/s",
 )
 fig.savefig(OUT / "bode_pi_loop.png", dpi=110)
 
@@ -75,20 +100,48 @@ fig.savefig(OUT / "bode_pi_loop.png", dpi=110)
 # ## Past the friction peak
 #
 # At slip 0.25 the pole is unstable (`a > 0`): the open loop has one right-half-plane pole,
-# so "positive margins" no longer mean "stable". The Nyquist criterion `Z = N + P` decides:
-# the same PI encircles -1 once counter-clockwise (N = -1) and the closed loop is stable.
+# so "positive margins" no longer mean "stable". The Nyquist criterion `Z = N + P` decides.
+# The PI of slip 0.08 does not hold this point: its zero `1/tau` is far too fast (Routh:
+# the loop with `P = K/((s - a)(tau s + 1))` needs `z < (1 - a tau)(K kp - a)/(tau K kp)`).
 
 # %%
 past = linearize(design, speed=20.0, slip=0.25)
 print(f"slip 0.25: a = {past.slip_pole:+.1f} 1/s (unstable open loop)")
-ny = nyquist(loop(past, pi))
+ny0 = nyquist(loop(past, pi))
+print(
+    f"the slip-0.08 PI at slip 0.25: N = {ny0.encirclements}, P = {ny0.open_loop_unstable}, "
+    f"Z = {ny0.closed_loop_unstable}"
+)
+
+# %% [markdown]
+# A PI that holds it exists only while the coil is faster than the unstable pole,
+# `a tau < 1`: the plant's phase, `-180 deg + atan(w/a) - atan(w tau)`, rises above -180 deg
+# by at most `phi = atan(w*/a) - atan(w* tau)`, at `w* = sqrt(a/tau)`. The PI `kp (s + z)/s`
+# spends half of it on its integral lag, `z = w* tan(phi/2)`, and crosses over at `w*`:
+# phase margin `phi/2`. The closed loop is stable, the margin thin; with the derived coil
+# (`tau` near 0.1 s) `a tau` approaches 1 as the slip grows past the peak.
+
+# %%
+a, tau_p = past.slip_pole, past.time_constant
+w_star = math.sqrt(a / tau_p)
+phi = math.atan(w_star / a) - math.atan(w_star * tau_p)
+shape_p = control.tf([1.0, w_star * math.tan(phi / 2.0)], [1.0, 0.0])  # C / kp
+kp_p = 1.0 / abs((shape_p * past.tf)(1j * w_star))
+ki_p = kp_p * w_star * math.tan(phi / 2.0)
+pi_peak = kp_p * shape_p
+print(
+    f"PI past the peak: a tau = {a * tau_p:.4f}, w* = {w_star:.4f} rad/s, "
+    f"phi = {math.degrees(phi):.3f} deg; kp = {kp_p:.5g} A, ki = {ki_p:.5g} A/s"
+)
+ny = nyquist(loop(past, pi_peak))
 print(
     f"Nyquist: N = {ny.encirclements}, P = {ny.open_loop_unstable}, Z = {ny.closed_loop_unstable}"
 )
 nyquist_figure(ny).savefig(OUT / "nyquist_past_peak.png", dpi=110)
+horizon = 5.0 * tau  # five coil time constants [s]
 steps = {
-    "slip 0.08 (stable)": step(model, 0.3, amplitude=0.1),
-    "slip 0.25 (unstable)": step(past, 0.3, amplitude=0.1),
+    "slip 0.08 (stable)": step(model, horizon, amplitude=0.1),
+    "slip 0.25 (unstable)": step(past, horizon, amplitude=0.1),
 }
 step_figure(steps, title="Open-loop slip after +0.1 A").savefig(OUT / "step.png", dpi=110)
 

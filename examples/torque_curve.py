@@ -42,8 +42,10 @@ print(f"{design.name}: {design.vehicle.mass:.0f} kg, wheels {design.vehicle.whee
 # %% [markdown]
 # ## Torque against current
 #
-# `T_b(i) = T_H(i) + T_mu(omega)`: the field (yield) torque follows the fluid's yield stress,
-# which saturates (Carlson's tanh law), and the viscous drag is there even at zero current.
+# `T_b(i) = T_H(i) + T_mu(omega)`: the field (yield) torque follows the fluid's yield stress
+# at the field the magnetic circuit gives (docs/model.md#magnetic-circuit). Both saturate:
+# the field through the B-H curves of the fluid and the steel, the yield stress through
+# Carlson's tanh law. The viscous drag is there even at zero current.
 # We take the wheel speed of 100 km/h for the drag.
 
 # %%
@@ -65,9 +67,9 @@ for name, wheel, wb in zip(
         print(f"{i:8.2f}{th:12.1f}{tv:12.1f}{tb:12.1f}")
 
 # %% [markdown]
-# The slope `dT_b/di` is the actuator gain the slip controllers see: it falls by more than
-# ten times from 0 to I_max as the fluid saturates, so a linear design at low current is far
-# too aggressive near full torque.
+# The slope `dT_b/di` is the actuator gain the slip controllers see: it falls several-fold
+# from 0 to I_max as the fluid and the steel of the magnetic circuit saturate (their B-H
+# curves), so a linear design at low current is far too aggressive near full torque.
 
 # %%
 for name, c in curves.items():

@@ -67,19 +67,43 @@ def check_bode_and_margins(out: str, qc, mc) -> None:
     assert tau_ms == pytest.approx(coil_time_constant(mr, current) * 1e3, rel=0.02)
     (dc,) = grab(r"DC gain i_cmd -> slip = {n} 1/A", out)
     assert dc > 0.0  # more current, more slip
+    kp, ki, wc_design, pm_target = grab(
+        r"PI from the model: kp = {n} A, ki = {n} A/s \(zero on the coil pole, crossover {n} "
+        r"rad/s for PM {n} deg\)",
+        out,
+    )
+    # the PI's zero on the coil pole: T_i = kp / ki = tau (printed to 5 digits)
+    assert kp / ki == pytest.approx(coil_time_constant(mr, current), rel=0.02)
     gm_db, wcg, pm, wcp = grab(
         r"PI loop: GM = {n} dB at {n} rad/s, PM = {n} deg at {n} rad/s, closed loop stable", out
     )
-    # against the independent root search on the same loop, and the spec
+    # the printed PI against the independent root search on the same loop, and the spec
     model = linearize(qc, speed=20.0, slip=0.08, delay=0.002, delay_order=2)
-    ind = independent_margins(loop(model, control.tf([20.0, 400.0], [1.0, 0.0])))
+    ind = independent_margins(loop(model, control.tf([kp, ki], [1.0, 0.0])))
     assert pm == pytest.approx(ind.pm[0], abs=0.05) and wcp == pytest.approx(ind.wc[0], abs=0.05)
+    assert pm == pytest.approx(pm_target, abs=0.05) and wcp == pytest.approx(wc_design, abs=0.05)
     assert gm_db == pytest.approx(20 * math.log10(ind.gm[0]), abs=0.05)
     assert wcg == pytest.approx(ind.w180[0], abs=0.5)
     assert pm >= PM_MIN and gm_db >= GM_MIN_DB and wcg > wcp
     assert np.all(ind.closed_loop_poles.real < 0)
     (a_past,) = grab(r"slip 0\.25: a = {n} 1/s \(unstable open loop\)", out)
     assert a_past > 0.0  # past the friction peak
+    n0, p0, z0 = grab(r"the slip-0\.08 PI at slip 0\.25: N = {n}, P = {n}, Z = {n}", out)
+    assert p0 == 1 and z0 == n0 + p0 and z0 > 0  # the coil-cancelling PI cannot hold it
+    a_tau, w_star, phi, kp_p, ki_p = grab(
+        r"PI past the peak: a tau = {n}, w\* = {n} rad/s, phi = {n} deg; kp = {n} A, "
+        r"ki = {n} A/s",
+        out,
+    )
+    past = linearize(qc, speed=20.0, slip=0.25)
+    a, tau = past.slip_pole, past.time_constant
+    assert a_tau == pytest.approx(a * tau, abs=1e-4) and 0.0 < a_tau < 1.0
+    assert w_star == pytest.approx(math.sqrt(a / tau), abs=1e-4)
+    ind = independent_margins(loop(past, control.tf([kp_p, ki_p], [1.0, 0.0])))
+    # the closed-form design: crossover at w*, phase margin half the plant's phase lead
+    assert ind.wc.size == 1 and ind.wc[0] == pytest.approx(w_star, rel=1e-3)
+    assert ind.pm[0] == pytest.approx(phi / 2.0, abs=0.01) and ind.pm[0] > 0.0
+    assert np.all(ind.closed_loop_poles.real < 0)
     n, p, z = grab(r"Nyquist: N = {n}, P = {n}, Z = {n}", out)
     assert (p, z) == (1, 0) and z == n + p  # Z = N + P: one RHP pole, stabilised
     line = next(ln for ln in out.splitlines() if ln.startswith("a = 0 at slip"))
@@ -97,7 +121,12 @@ def check_torque_curve(out: str, qc, mc) -> None:
         assert omega == pytest.approx((100 / 3.6) / wheel.radius, abs=0.05)
         i, th, tv, tb = rows.T
         assert i[0] == 0.0 and i[-1] == wb.mr.driver.i_max
-        np.testing.assert_allclose(th, brake.field_torque(wb.mr, i), atol=0.051)
+        # torque_curve's currents are equally spaced; printed to 0.01 A they are off by up
+        # to 0.005 A, worth 0.4 N m on the steep part of the curve: compare the torques at
+        # the currents the example computed them at (printed to 0.1 N m)
+        i_exact = np.linspace(0.0, wb.mr.driver.i_max, i.size)
+        np.testing.assert_allclose(i, i_exact, atol=0.0051)
+        np.testing.assert_allclose(th, brake.field_torque(wb.mr, i_exact), atol=0.051)
         np.testing.assert_allclose(tv, brake.viscous_coefficient(wb.mr) * omega, atol=0.1)
         np.testing.assert_allclose(tb, th + tv, atol=0.11)
         assert th[0] == 0.0 and np.all(np.diff(th) > 0) and np.all(np.diff(th, 2) < 0)  # saturates
@@ -109,12 +138,14 @@ def check_torque_curve(out: str, qc, mc) -> None:
         rows = tables[name][1]
         chord = np.diff(rows[:, 3]) / np.diff(rows[:, 0])  # from the printed table
         assert g0 == pytest.approx(chord[0], abs=0.6) and gmax == pytest.approx(chord[-1], abs=0.6)
-        # fluid and steel saturate: dT/di falls 5.7 (rear) to 10 (front) times from 0 to
-        # I_max on the derived circuits (measured)
+        # fluid and steel saturate: the curve is concave (checked above), so each chord lies
+        # between the slopes at its ends -- the first below dT/di at 0 A, the last above it at
+        # I_max -- and the slope falls from 0 to I_max; the printed chords average that fall
         h, i_max = 1e-4, wb.mr.driver.i_max
         d0 = float(brake.field_torque(wb.mr, h)) / h
         dmax = float(brake.field_torque(wb.mr, i_max) - brake.field_torque(wb.mr, i_max - h)) / h
-        assert d0 > 5.0 * dmax > 0.0 and g0 > 5.0 * gmax
+        assert d0 >= chord[0] > chord[-1] >= dmax > 0.0
+        assert 1.0 < g0 / gmax <= d0 / dmax
         t_max, lock, fz, margin = grab(
             rf"{name}: max {{n}} N m, lock {{n}} N m at Fz = {{n}} N, margin {{n}}", out
         )
