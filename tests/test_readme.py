@@ -17,9 +17,12 @@ def test_python_session_runs():
         namespace: dict = {}
         exec(compile(code, "README.md", "exec"), namespace)
     res = namespace["res"]
-    # the README's PID stop (motorcycle, wet asphalt) on the derived coil: measured 0.9239
-    # (the same PID on a fast actuator of the same torque 0.9773: tests/test_closed_loop.py)
-    assert res.metrics["lock_time"] == 0.0 and res.metrics["efficiency"] > 0.9239 - 0.01
+    # what the README says: without ABS the wheels lock, the PID designed on the linear model
+    # keeps them turning and stops shorter, never beyond the ideal stop (efficiency <= 1)
+    none = namespace["simulate"](namespace["bike"], "none", road="asphalt_wet", speed=27.8)
+    assert none.metrics["lock_time"] > 0.0 and res.metrics["lock_time"] == 0.0
+    assert res.metrics["stopping_distance"] < none.metrics["stopping_distance"]
+    assert none.metrics["efficiency"] < res.metrics["efficiency"] <= 1.0
 
 
 def test_setup_commands_match_the_project():
