@@ -163,7 +163,11 @@ def test_nyquist_criterion(stable_model, unstable_model, pi_stable, pi_peak):
     Each loop at its design gain, halfway to its gain margin (``sqrt(gm)``, still stable)
     and a factor 2 past it (unstable: up for the stable point, down past the peak, where
     too little gain leaves the slip pole unstable)."""
-    for model, pi in ((stable_model, pi_stable), (unstable_model, pi_peak)):
+    at_design = {}
+    for which, model, pi in (
+        ("stable", stable_model, pi_stable),
+        ("peak", unstable_model, pi_peak),
+    ):
         gm = margins(loop(model, pi)).gm
         past = gm * (2.0 if gm > 1.0 else 0.5)
         for gain in (1.0, math.sqrt(gm), past):
@@ -173,9 +177,11 @@ def test_nyquist_criterion(stable_model, unstable_model, pi_stable, pi_peak):
             assert n.closed_loop_unstable == rhp
             assert n.closed_loop_unstable == n.encirclements + n.open_loop_unstable
             assert (rhp > 0) == (gain == past)
-    assert nyquist(loop(stable_model, pi_stable)).encirclements == 0
-    assert nyquist(loop(unstable_model, pi_peak)).open_loop_unstable == 1
-    assert nyquist(loop(unstable_model, pi_peak)).encirclements == -1
+            if gain == 1.0:
+                at_design[which] = n
+    assert at_design["stable"].encirclements == 0
+    assert at_design["peak"].open_loop_unstable == 1
+    assert at_design["peak"].encirclements == -1
     # the coil-cancelling PI of the stable point cannot hold the point past the peak: its
     # zero 1/tau is far above the Routh bound z < (1 - a tau)(K kp - a) / (tau K kp)
     assert nyquist(loop(unstable_model, pi_stable)).closed_loop_unstable > 0
