@@ -93,8 +93,10 @@ def _python_control(design, t_end: float, tight: bool) -> tuple[float, float]:
     )
     elapsed = time.perf_counter() - t0
     v, s = out.states[0], out.states[1]
-    k = int(np.argmax(v < 0.1))
-    return elapsed, float(s[k])
+    below = np.flatnonzero(v < 0.1)
+    if below.size == 0:  # not stopped by t_end: no distance to compare
+        return elapsed, float("nan")
+    return elapsed, float(s[below[0]])
 
 
 def main() -> None:
