@@ -7,14 +7,20 @@ import subprocess
 import sys
 import textwrap
 
+import control
 import numpy as np
 import pytest
 
+from _margins import check_margins, is_stable
 from mrabs_ctrl import make_controller, simulate
+from mrabs_ctrl.analysis.loops import margins
+from mrabs_ctrl.controllers.defaults import DELAY_ORDER, SAMPLE_TIME
 from mrabs_ctrl.controllers.fuzzy import cache as fuzzy_cache
 from mrabs_ctrl.controllers.fuzzy import design as fuzzy_design
+from mrabs_ctrl.controllers.fuzzy import fuzzy_from_design
 from mrabs_ctrl.controllers.fuzzy.rules import RULE_TABLE, term_centroids
 from mrabs_ctrl.controllers.fuzzy.surface import compile_surface
+from mrabs_ctrl.linear.wheel_plant import wheel_plant
 
 COARSE = 25
 """Grid of the cache tests [-]: (25 - 1) is a multiple of 6, so the term vertices lie on it;
@@ -41,14 +47,65 @@ def test_tuning_rule_gives_finite_positive_gains(qc, default_surface):
     s_e, s_de = rec.slopes
     lam = rec.slip_ref[0]
     assert rec.ke[0] == pytest.approx(1.0 / (1.0 - lam), rel=1e-12)
-    # small signal: K_I = Ku s_e Ke, K_P = Ku s_de Kde, integral zero at w_c / 2.5
+    # small signal: K_I = Ku s_e Ke, K_P = Ku s_de Kde, integral zero at w_c / 2.5 (the
+    # nominal ratio suffices on the quarter car)
     assert rec.k_i[0] == pytest.approx(rec.ku[0] * s_e * rec.ke[0], rel=1e-12)
     assert rec.k_p[0] == pytest.approx(rec.ku[0] * s_de * rec.kde[0], rel=1e-12)
-    assert rec.k_i[0] / rec.k_p[0] == pytest.approx(rec.crossover / 2.5, rel=1e-12)
-    # unit loop gain at the PID's crossover on the linear model
+    assert rec.integral_ratio == (fuzzy_design.INTEGRAL_RATIO,)
+    assert rec.k_i[0] / rec.k_p[0] == pytest.approx(rec.crossover[0] / 2.5, rel=1e-12)
+    # unit loop gain at the wheel's crossover on the linear model
     loop = rec.loop(qc)
-    assert abs(complex(np.squeeze(loop(1j * rec.crossover)))) == pytest.approx(1.0, rel=1e-9)
+    assert abs(complex(np.squeeze(loop(1j * rec.crossover[0])))) == pytest.approx(1.0, rel=1e-9)
     assert rec.margins[0].closed_loop_stable
+
+
+def plant(design, rec, w):
+    """The command -> slip plant at the record's design point (as :meth:`FuzzyDesign.loop`)."""
+    return wheel_plant(
+        design, w, speed=rec.speed, slip=rec.slip_ref[w], road=rec.road, delay=0.5 * SAMPLE_TIME,
+        delay_order=DELAY_ORDER,
+    ).tf  # fmt: skip
+
+
+def test_motorcycle_dry_asphalt_each_wheel_its_own_crossover(mc, default_surface):
+    """On dry asphalt the motorcycle's rear wheel, unloaded by the pitch, has an open-loop
+    unstable slip pole at its design point; with the integral zero at w_c / 2.5 no
+    crossover gives it PM 45 deg. Each wheel gets its own crossover and, where needed, an
+    integral zero further below it: both loops then meet the floor, checked on the loop
+    itself by an independent root search (tests/_margins.py), and each crossover is the
+    fastest: 5 % faster misses the floor."""
+    rec = fuzzy_design.design_fuzzy(mc, road="asphalt_dry", surface=default_surface)
+    floor = (fuzzy_design.PM_FLOOR, fuzzy_design.GM_FLOOR_DB)
+    assert rec.integral_ratio[0] == fuzzy_design.INTEGRAL_RATIO  # front: nominal
+    assert rec.integral_ratio[1] > fuzzy_design.INTEGRAL_RATIO  # rear: needs more phase
+    assert rec.crossover[1] < rec.crossover[0]
+    s = control.tf("s")
+    for w in range(2):
+        loop = rec.loop(mc, w)
+        assert rec.margins[w].meets(*floor)
+        ind = check_margins(loop, rec.margins[w])
+        assert is_stable(ind.closed_loop_poles) and np.all(ind.pm >= floor[0] - 1e-6)
+        wc, alpha = rec.crossover[w], rec.integral_ratio[w]
+        assert rec.k_i[w] / rec.k_p[w] == pytest.approx(wc / alpha, rel=1e-12)
+        assert abs(complex(np.squeeze(loop(1j * wc)))) == pytest.approx(1.0, rel=1e-9)
+        # the same tuning rule 5 % faster misses the floor
+        pl = plant(mc, rec, w)
+        mag = abs(complex(np.squeeze(pl(1j * 1.05 * wc))))
+        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * alpha)))
+        assert not margins((k_p + k_p * 1.05 * wc / alpha / s) * pl).meets(*floor)
+    # a ratio below the one chosen for the rear cannot meet the floor at any crossover
+    # (the PI's phase lag at crossover, atan(1 / alpha), is what the unstable pole leaves)
+    rear = plant(mc, rec, 1)
+    below = fuzzy_design.INTEGRAL_RATIOS[
+        fuzzy_design.INTEGRAL_RATIOS.index(rec.integral_ratio[1]) - 1
+    ]
+    for wc in np.geomspace(0.1, 100.0, 25):
+        mag = abs(complex(np.squeeze(rear(1j * wc))))
+        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * below)))
+        assert not margins((k_p + k_p * wc / below / s) * rear).meets(*floor)
+    # it builds (the registry's factory is fuzzy_from_design(design_fuzzy(...)), which
+    # raised DesignError here while one crossover served both wheels)
+    assert fuzzy_from_design(mc, rec, default_surface).gains.shape[0] == 2
 
 
 def test_surface_slopes_at_origin(default_surface):

@@ -21,12 +21,19 @@ road's peak slip, the linear model ``P(s)`` command -> slip with coil lag and ZO
 
        K_P = 1 / (|P(j w_c)| |1 + 1 / (j alpha_f)|),     K_I = K_P w_c / alpha_f
 
-   The crossover is the fuzzy law's own, derived like the PID's
+   Each wheel has its own crossover, derived like the PID's
    (:func:`~mrabs_ctrl.controllers.pid.search_crossover`): the fastest ``w_c`` whose
    small-signal PI loop meets the floor :data:`PM_FLOOR` / :data:`GM_FLOOR_DB` at the design
    point. Without a derivative the PI cannot use the PID's crossover: on the derived coils'
-   lag (~0.1-0.2 s) a PI at the PID's ``w_c`` is unstable. When no crossover meets the
-   floor, :class:`~mrabs_ctrl.DesignError` names it.
+   lag (~0.1-0.2 s) a PI at the PID's ``w_c`` is unstable. Where no crossover meets the
+   floor with ``alpha_f`` = 2.5, the integral zero moves further below crossover
+   (:data:`INTEGRAL_RATIOS`, steps of 10^0.2) until one does: a PI's phase at crossover is
+   ``-atan(1 / alpha_f)``, and a wheel whose plant is open-loop unstable at the design
+   point has little phase to spare (the motorcycle's rear on dry asphalt, unloaded by the
+   pitch: slip pole +0.33 1/s against the coil's -3.1 1/s leaves at most 54 deg, so
+   ``alpha_f`` = 2.5 reaches only PM 32 deg and 10 reaches 45 deg at ~1.5 rad/s). A wheel
+   for which no ``alpha_f`` works raises :class:`~mrabs_ctrl.DesignError` naming it and the
+   best margin found.
 3. ``Ku = K_I / (s_e Ke)`` [A/s] and ``Kde = K_P / (Ku s_de)`` [s].
 
 ``Ku`` is scheduled with speed, ``Ku v / v_d`` (the plant gain falls like ``1/v``), as the
@@ -55,6 +62,7 @@ from ...linear.wheel_plant import wheel_plant
 from ...tyre import Road, get_road
 from ..defaults import DELAY_ORDER, SAMPLE_TIME
 from ..pid.design import design_pid, search_crossover
+from ..pid.search import SEARCH_RANGE
 from ..protocol import Controller
 from .cache import load_surface
 from .record import DEFAULT_ENGAGE, FuzzyDesign, fuzzy_from_design
@@ -64,6 +72,7 @@ from .surface import DEFAULT_N_GRID, FuzzySurface
 __all__ = [
     "GM_FLOOR_DB",
     "INTEGRAL_RATIO",
+    "INTEGRAL_RATIOS",
     "PM_FLOOR",
     "design_fuzzy",
     "fuzzy_slip_controller",
@@ -71,7 +80,10 @@ __all__ = [
 ]
 
 INTEGRAL_RATIO = 2.5
-"""``alpha_f``: the small-signal PI's integral zero at ``w_c / alpha_f`` [-]."""
+"""``alpha_f``: the small-signal PI's integral zero at ``w_c / alpha_f`` [-] (nominal)."""
+INTEGRAL_RATIOS = tuple(round(INTEGRAL_RATIO * 10.0 ** (0.2 * k), 2) for k in range(6))
+"""``alpha_f`` tried in turn per wheel, from :data:`INTEGRAL_RATIO` up (2.5 ... 25) [-]:
+the first for which a crossover meets the margin floor is used."""
 PM_FLOOR = 45.0
 """Phase margin the small-signal PI loop must reach at the design point [deg] (the PID's
 spec: the fuzzy law's gains come from the same linear model)."""
@@ -161,41 +173,62 @@ def design_fuzzy(
     ]  # fmt: skip
     s = control.tf("s")
 
-    def pi_gains(w: int, wc: float) -> tuple[float, float]:
+    def pi_gains(w: int, wc: float, alpha: float) -> tuple[float, float]:
         mag = abs(complex(np.squeeze(plants[w].tf(1j * wc))))
-        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * INTEGRAL_RATIO)))
-        return k_p, k_p * wc / INTEGRAL_RATIO
+        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * alpha)))
+        return k_p, k_p * wc / alpha
 
-    def meets(wc: float) -> bool:
-        for w in range(n):
-            k_p, k_i = pi_gains(w, wc)
-            if not loop_margins((k_p + k_i / s) * plants[w].tf).meets(PM_FLOOR, GM_FLOOR_DB):
-                return False
-        return True
+    def pi_margins(w: int, wc: float, alpha: float) -> Any:
+        k_p, k_i = pi_gains(w, wc, alpha)
+        return loop_margins((k_p + k_i / s) * plants[w].tf)
+
+    def wheel_crossover(w: int) -> tuple[float, float]:
+        """(w_c, alpha_f) of wheel ``w``: the first ratio with a feasible crossover."""
+        for alpha in INTEGRAL_RATIOS:
+            wc, _ = search_crossover(
+                lambda _w: True, lambda x, a=alpha: pi_margins(w, x, a).meets(PM_FLOOR, GM_FLOOR_DB)
+            )
+            if wc is not None:
+                return wc, alpha
+        best = None  # for the message: the best phase margin over the range and the ratios
+        for alpha in INTEGRAL_RATIOS:
+            for x in np.geomspace(SEARCH_RANGE[0], SEARCH_RANGE[1], 60):
+                mg = pi_margins(w, float(x), alpha)
+                pm = mg.pm if mg.closed_loop_stable else -np.inf
+                if best is None or pm > best[0]:
+                    best = (pm, mg.gm_db, float(x), alpha)
+        pm, gm, x, alpha = best  # type: ignore[misc]
+        raise DesignError(
+            "fuzzy", "crossover", f"no crossover gives the {design.vehicle.wheel_names[w]} "
+            f"wheel's small-signal PI loop PM >= {PM_FLOOR:g} deg and GM >= {GM_FLOOR_DB:g} dB "
+            f"at the design point ({rd.name}, {pid.speed:.4g} m/s, slip {pid.slip_ref[w]:.4g}) "
+            f"with the integral zero at w_c / {INTEGRAL_RATIOS[0]:g} ... w_c / "
+            f"{INTEGRAL_RATIOS[-1]:g}: the best is PM {pm:.1f} deg, GM {gm:.1f} dB (w_c "
+            f"{x:.3g} rad/s, w_c / {alpha:g}); the plant's lag is too large for a PI-like law "
+            "there: pass crossover= to force one or design on another road",
+        )  # fmt: skip
 
     if crossover is None:
-        wc, _ = search_crossover(lambda w: True, meets)
-        if wc is None:
-            raise DesignError(
-                "fuzzy", "crossover", f"no crossover gives the small-signal PI loop PM >= "
-                f"{PM_FLOOR:g} deg and GM >= {GM_FLOOR_DB:g} dB at the design point: the "
-                "plant's lag is too large for a PI-like law; pass crossover= to force one",
-            )  # fmt: skip
+        chosen = [wheel_crossover(w) for w in range(n)]
     else:
-        wc = pid.crossover
-    out: dict[str, list[Any]] = {k: [] for k in ("ke", "kde", "ku", "kp", "ki", "kb", "mg")}
+        chosen = [(pid.crossover, INTEGRAL_RATIO)] * n
+    out: dict[str, list[Any]] = {
+        k: [] for k in ("wc", "alpha", "ke", "kde", "ku", "kp", "ki", "kb", "mg")
+    }
     for w in range(n):
         lam = pid.slip_ref[w]
         pl = plants[w]
-        k_p, k_i = pi_gains(w, wc)
+        wc, alpha = chosen[w]
+        k_p, k_i = pi_gains(w, wc, alpha)
         ke = 1.0 / (1.0 - lam)
         ku = k_i / (s_e * ke)
         kde = k_p / (ku * s_de)
         for key, val in zip(
             out,
-            (ke, kde, ku, k_p, k_i, pl.brake_gain, loop_margins((k_p + k_i / s) * pl.tf)),
+            (wc, alpha, ke, kde, ku, k_p, k_i, pl.brake_gain,
+             loop_margins((k_p + k_i / s) * pl.tf)),
             strict=True,
-        ):
+        ):  # fmt: skip
             out[key].append(val)
     return FuzzyDesign(
         design_name=design.name,
@@ -203,7 +236,8 @@ def design_fuzzy(
         wheel_names=design.vehicle.wheel_names,
         speed=pid.speed,
         slip_ref=pid.slip_ref,
-        crossover=wc,
+        crossover=tuple(out["wc"]),
+        integral_ratio=tuple(out["alpha"]),
         ke=tuple(out["ke"]),
         kde=tuple(out["kde"]),
         ku=tuple(out["ku"]),

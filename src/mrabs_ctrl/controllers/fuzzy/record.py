@@ -47,8 +47,11 @@ class FuzzyDesign(DesignRecord):
         Design speed = ``Ku`` schedule reference [m/s].
     slip_ref : tuple of float
         Design slip per wheel [-].
-    crossover : float
-        Small-signal crossover target [rad/s] (the PID's).
+    crossover : tuple of float
+        Small-signal crossover per wheel [rad/s] (each wheel's fastest that meets the
+        margin floor, :func:`~mrabs_ctrl.controllers.fuzzy.design_fuzzy`).
+    integral_ratio : tuple of float
+        ``alpha_f`` per wheel: the small-signal PI's integral zero at ``w_c / alpha_f`` [-].
     ke : tuple of float
         [1/slip].
     kde : tuple of float
@@ -74,7 +77,6 @@ class FuzzyDesign(DesignRecord):
     kind: ClassVar[str] = "fuzzy"
     HEAD: ClassVar[dict[str, Key]] = {
         "speed": Key("design speed, schedule reference [m/s]", bounds="> 0"),
-        "crossover": Key("target loop crossover [rad/s]", bounds="> 0"),
         "engage": Key("engage at this fraction of slip_ref [-]", bounds="in [0, 1]"),
         "n_grid": Key("surface grid points per axis [-]", "int", ">= 2"),
         "surface_slopes": Key("dF/de_n, dF/dde_n at the origin [-]", "pair", "> 0", attr="slopes"),
@@ -87,6 +89,8 @@ class FuzzyDesign(DesignRecord):
     }
     WHEEL: ClassVar[dict[str, Key]] = {
         "slip_ref": Key("design slip reference [-]", bounds="in (0, 1)"),
+        "crossover": Key("small-signal loop crossover [rad/s]", bounds="> 0"),
+        "integral_ratio": Key("PI integral zero at crossover / this [-]", bounds="> 0"),
         "ke": Key("error scaling [1/slip]", bounds="> 0"),
         "kde": Key("error-rate scaling [s/slip]", bounds="> 0"),
         "ku": Key("command-rate scaling [A/s]", bounds="> 0"),
@@ -101,7 +105,8 @@ class FuzzyDesign(DesignRecord):
     wheel_names: tuple[str, ...]
     speed: float
     slip_ref: tuple[float, ...]
-    crossover: float
+    crossover: tuple[float, ...]
+    integral_ratio: tuple[float, ...]
     ke: tuple[float, ...]
     kde: tuple[float, ...]
     ku: tuple[float, ...]
