@@ -6,8 +6,9 @@
 # actuator than a hydraulic one? We drive both brake models of the same design with the
 # *same* controller: the hydraulic brake reads each current command as the pressure that
 # makes the MR brake's static torque at that current, so the two stops differ only in the
-# actuator dynamics — the coil's first-order lag (tau_e = L / R_c = 20 ms) against the
-# hydraulic lag (20 ms) plus its transport delay (10 ms).
+# actuator dynamics — the coil as its magnetic circuit gives it (48 V H-bridge, 20 A; the
+# solid steel's eddy currents make its small-signal lag ~0.16 s and its full-supply rise
+# ~0.29 s) against the hydraulic lag (20 ms) plus its transport delay (10 ms).
 #
 # Then we put the continuous slip controllers next to two baselines: a MATLAB-style
 # bang-bang on slip and a production-style rule-based cycle that sees only the wheel speed.
@@ -41,7 +42,7 @@ speed = 15.0 if SHORT else 100 / 3.6  # initial speed [m/s]
 # %% [markdown]
 # ## The same controller on both brakes
 #
-# A quarter car (400 kg corner, MR brake of 1.86 kN m at 6 A) on wet asphalt. The slip
+# A quarter car (400 kg corner, MR brake of 1.50 kN m at 20 A) on wet asphalt. The slip
 # reference is 0.9 times the road's peak slip (the simulator's default). We use the PID
 # slip controller designed on the linear model at that operating point when it is
 # available, else the bang-bang baseline.
@@ -55,10 +56,12 @@ cmp = compare_brakes(design, name, road=road, speed=speed)
 print(cmp.to_text())
 
 # %% [markdown]
-# Reading the table: `t_peak` is the time of the first slip maximum after the slip first
-# reaches its reference — how long the first overshoot takes to be caught. The hydraulic
-# brake's transport delay lets the slip run further past the friction peak before the
-# release bites, which costs stopping distance (efficiency = ideal / actual distance).
+# Reading the table: `t_peak` is when the slip is first caught at its reference — the first
+# overshoot peak, or, where the slip creeps up to the reference without overshooting, the
+# time it reaches it (the table's note says which). With the derived coil the MR brake is
+# the slower actuator: its torque builds later, so its slip is caught later (the hydraulic
+# brake, despite its transport delay, overshoots sooner and further). Efficiency = ideal /
+# actual distance shows what that costs.
 
 # %%
 fig = brake_comparison_figure(cmp, t_max=1.5 if not SHORT else None)
@@ -89,7 +92,7 @@ fig.savefig(OUT / "efficiency_bars.png", dpi=110)
 # %% [markdown]
 # ## What the slip does
 #
-# The bang-bang relay chatters around the reference through the coil lag; the rule-based
+# The bang-bang relay chatters around the reference through the coil's lag; the rule-based
 # cycle swings wider, because it only learns that the wheel passed the friction peak from
 # the wheel's deceleration and has to let it reaccelerate before building up again.
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,7 +21,9 @@ from mrabs_ctrl.compare import (
     compare_brakes,
     compare_controllers,
 )
-from mrabs_ctrl.magnetic.brake_model import coil_time_constant
+from mrabs_ctrl.compare.brakes import first_slip_peak
+from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics, coil_time_constant
+from mrabs_ctrl.magnetic.response import rise_time
 from mrabs_ctrl.plots.compare import (
     brake_comparison_figure,
     efficiency_bars_figure,
@@ -64,16 +67,71 @@ def test_brake_comparison_runs_both_brakes_with_one_controller(qc, bb_cmp) -> No
     assert bb_cmp.time_constants["hydraulic_delay"] == (qc.brakes[0].hydraulic.delay,)
 
 
-def test_the_slower_actuator_peaks_later(bb_cmp) -> None:
-    """The relay loop's first slip peak comes after the actuator has built the torque: the
-    hydraulic brake (20 ms lag + 10 ms transport delay) is now the faster actuator, the
-    derived MR coil (small-signal lag ~0.3 s on the quarter car, full-supply rise 292 ms)
-    the slower, so the MR brake peaks later (measured 0.341 s against 0.179 s)."""
+def _torque_half_time(run) -> float:
+    """When the brake torque first reaches half its largest value before the first slip
+    peak [s]: a measured rise time of the actuator in the closed loop."""
+    res = run.result
+    torque = res.T_b[:, 0]
+    before = res.t <= run.time_to_first_slip_peak
+    return float(res.t[np.argmax(torque >= 0.5 * torque[before].max())])
+
+
+def test_the_slower_actuator_peaks_later(qc, bb_cmp) -> None:
+    """The measured MR-vs-hydraulic result with the derived coil: MR-ABS has the slower
+    actuator. The hydraulic brake (20 ms lag + 10 ms transport delay) builds the torque
+    first; the coil (small-signal lag ~0.16 s, full-supply rise 10-90 % ~0.29 s from its
+    magnetic circuit) later, so the relay loop's first slip peak comes later on the MR brake
+    (measured 0.34 s against 0.18 s). Checked as orderings of independent measures: the
+    coil's rise time from the magnetic circuit's own step response against the hydraulic
+    lag + delay, the torque's half-rise time in each closed loop, and the first peaks."""
     mr, hy = bb_cmp.mr, bb_cmp.hydraulic
+    tc = bb_cmp.time_constants
+    hyd = tc["hydraulic_lag"][0] + tc["hydraulic_delay"][0]
+    mrb = qc.brakes[0].mr
+    assert rise_time(coil_dynamics(mrb), brake_driver(mrb)) > tc["coil"][0] > hyd
+    assert _torque_half_time(mr) > _torque_half_time(hy)
     assert mr.time_to_first_slip_peak > hy.time_to_first_slip_peak
-    tau = bb_cmp.time_constants["coil"][0]
-    assert tau > bb_cmp.time_constants["hydraulic_lag"][0] + bb_cmp.time_constants[
-        "hydraulic_delay"][0]  # fmt: skip
+    # the relay overshoots on both brakes: both times are true overshoot peaks
+    assert mr.first_peak_overshoot and hy.first_peak_overshoot
+    for run in bb_cmp.runs:
+        assert run.time_to_first_slip_peak == run.result.metrics["time_to_first_slip_peak"]
+
+
+def _run(t, slips, refs, overshoot_times):
+    """A stand-in for a SimResult with what first_slip_peak reads."""
+    names = tuple(f"w{k}" for k in range(len(slips)))
+    per_wheel = {
+        n: {"time_to_first_slip_peak": x} for n, x in zip(names, overshoot_times, strict=True)
+    }
+    return SimpleNamespace(
+        t=t,
+        slip=np.column_stack(slips),
+        slip_ref=np.column_stack(refs),
+        wheel_names=names,
+        metrics={"per_wheel": per_wheel},
+    )
+
+
+def test_first_slip_peak_without_overshoot_is_the_reach_time() -> None:
+    """A slip that creeps up to its reference (no overshoot peak: the metrics' time is NaN)
+    is caught when it reaches it: for lam = 1.01 ref (1 - exp(-t / T)) that is
+    T ln(101); an overshooting wheel reports its peak; the earliest wheel wins; a slip
+    that never reaches its reference gives NaN."""
+    dt, T, ref = 1e-3, 0.1, 0.12
+    t = np.arange(0.0, 2.0, dt)
+    creep = 1.01 * ref * (1.0 - np.exp(-t / T))
+    r = np.full_like(t, ref)
+    t_reach = T * math.log(101.0)
+    tp, over = first_slip_peak(_run(t, [creep], [r], [math.nan]))
+    assert not over and t_reach <= tp < t_reach + dt
+    # a second wheel overshooting before the first one arrives wins; after it, it does not
+    for t_over, wins in ((0.3, True), (0.6, False)):
+        tp, over = first_slip_peak(_run(t, [creep, creep], [r, r], [math.nan, t_over]))
+        assert over is wins
+        assert tp == t_over if wins else t_reach <= tp < t_reach + dt
+    short = 0.9 * ref * (1.0 - np.exp(-t / T))  # settles below its reference
+    tp, over = first_slip_peak(_run(t, [short], [r], [math.nan]))
+    assert math.isnan(tp) and not over
 
 
 def test_brake_comparison_equals_two_simulations(qc, bb_cmp) -> None:

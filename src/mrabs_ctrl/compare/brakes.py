@@ -2,13 +2,16 @@
 
 The hydraulic brake reads each current command as the pressure that makes the MR brake's
 static torque at that current (:func:`mrabs_ctrl.brake.pressure_command`), so the two stops
-differ only in the actuator dynamics: the coil's first-order lag against the hydraulic lag
-plus transport delay (docs/model.md#mr-brake; the source study compares MR-brake ABS with
-hydraulic ABS).
+differ only in the actuator dynamics: the coil on its driver, as its magnetic circuit gives
+it (flux linkage, amplifier limits, the solid steel's eddy lag; docs/model.md#magnetic-circuit),
+against the hydraulic lag plus transport delay (docs/model.md#mr-brake; the source study
+compares MR-brake ABS with hydraulic ABS). With the shipped coils the MR brake is the
+slower actuator (small-signal lag 0.1-0.2 s against 20 ms + 10 ms).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,9 +26,40 @@ from ..simulate import SimResult, simulate_batch
 from ..tyre import Road
 from ._common import build_controller, finite_or_nan, fmt_na
 
-__all__ = ["BrakeComparison", "BrakeRun", "compare_brakes"]
+__all__ = ["BrakeComparison", "BrakeRun", "compare_brakes", "first_slip_peak"]
 
 _ACTUATOR_UNIT = {"mr": "A", "hydraulic": "Pa"}
+
+
+def first_slip_peak(res: SimResult) -> tuple[float, bool]:
+    """Time the slip is first caught at its reference, earliest wheel [s], and whether that
+    is an overshoot peak.
+
+    Per wheel: the first overshoot peak of :func:`mrabs_ctrl.metrics.compute_metrics`
+    (``time_to_first_slip_peak``: a maximum after which the slip falls by at least
+    ``PEAK_DROP`` x its reference) when the slip overshoots; when it approaches its
+    reference without such an overshoot (a well-damped loop on a slow actuator), the first
+    time it reaches the reference, ``slip >= slip_ref``: there is no overshoot to catch, and
+    from then on the slip stays near the reference. NaN only for a wheel whose slip never
+    reaches its reference. The earliest wheel is reported, as in the metrics.
+
+    Returns
+    -------
+    (t_peak, overshoot) : (float, bool)
+        [s] (NaN: no wheel reaches its reference) and True when the earliest wheel's time
+        is an overshoot peak.
+    """
+    best = (math.nan, False)
+    for w, name in enumerate(res.wheel_names):
+        t_over = float(res.metrics["per_wheel"][name]["time_to_first_slip_peak"])
+        if math.isfinite(t_over):
+            cand = (t_over, True)
+        else:
+            hit = np.nonzero(res.slip[:, w] >= res.slip_ref[:, w])[0]
+            cand = (float(res.t[hit[0]]), False) if hit.size else (math.nan, False)
+        if math.isfinite(cand[0]) and not cand[0] >= best[0]:
+            best = cand
+    return best
 
 
 @dataclass(frozen=True)
@@ -45,8 +79,12 @@ class BrakeRun:
     slip_rms : float
         RMS slip-tracking error while ABS is active, worst wheel [-].
     time_to_first_slip_peak : float
-        Time of the first slip maximum after the slip first reaches its reference, earliest
-        wheel [s] (NaN if the reference is never reached).
+        Time the slip is first caught at its reference, earliest wheel [s]: its first
+        overshoot peak, or, where it reaches the reference without overshooting, the time
+        it reaches it (:func:`first_slip_peak`; NaN only if no wheel reaches it).
+    first_peak_overshoot : bool
+        ``time_to_first_slip_peak`` is an overshoot peak (False: the slip reached its
+        reference without one).
     lock_time : float
         Time with slip > 0.9 while ABS is active, worst wheel [s].
     peak_command : float
@@ -73,6 +111,7 @@ class BrakeRun:
     efficiency: float
     slip_rms: float
     time_to_first_slip_peak: float
+    first_peak_overshoot: bool
     lock_time: float
     peak_command: float
     peak_actuator: float
@@ -87,13 +126,15 @@ class BrakeRun:
         """Summarise a :class:`~mrabs_ctrl.simulate.SimResult`."""
         m = res.metrics
         brake = res.scenario.brake
+        t_peak, overshoot = first_slip_peak(res)
         return cls(
             brake=brake,
             stopping_distance=finite_or_nan(m["stopping_distance"]),
             stopping_time=finite_or_nan(m["stopping_time"]),
             efficiency=finite_or_nan(m["efficiency"]),
             slip_rms=finite_or_nan(m["slip_rms"]),
-            time_to_first_slip_peak=finite_or_nan(m["time_to_first_slip_peak"]),
+            time_to_first_slip_peak=t_peak,
+            first_peak_overshoot=overshoot,
             lock_time=finite_or_nan(m["lock_time"]),
             peak_command=float(np.max(res.i_cmd)),
             peak_actuator=float(np.max(res.i)),
@@ -113,6 +154,7 @@ class BrakeRun:
             "efficiency": self.efficiency,
             "slip_rms": self.slip_rms,
             "time_to_first_slip_peak": self.time_to_first_slip_peak,
+            "first_peak_overshoot": self.first_peak_overshoot,
             "lock_time": self.lock_time,
             "peak_command": self.peak_command,
             "peak_actuator": self.peak_actuator,
@@ -140,7 +182,9 @@ class BrakeComparison:
     mr, hydraulic : BrakeRun
         The two stops.
     time_constants : dict
-        Actuator time constants per wheel [s]: ``coil`` (L / R_c), ``hydraulic_lag``,
+        Actuator time constants per wheel [s]: ``coil`` (the small-signal lag of the coil
+        on its driver at i_max / 2,
+        :func:`~mrabs_ctrl.magnetic.brake_model.coil_time_constant`), ``hydraulic_lag``,
         ``hydraulic_delay``.
     """
 
@@ -199,6 +243,12 @@ class BrakeComparison:
                 f"{fmt_na(r.time_to_first_slip_peak, '10.3f')} {fmt_na(r.lock_time, '8.3f')} "
                 f"{fmt_na(r.peak_command, '12.2f')} {fmt_na(r.peak_torque, '13.0f')} "
                 f"{r.peak_actuator:11.4g} {r.actuator_unit:<2}"
+            )
+        smooth = [r.brake for r in self.runs if not r.first_peak_overshoot]
+        if smooth:
+            lines.append(
+                f"t_peak: first slip overshoot peak; {', '.join(smooth)}: no overshoot, the "
+                "time the slip first reaches its reference"
             )
         lines.append(
             f"hydraulic - MR stopping distance: {fmt_na(self.distance_difference, '+.2f')} m"
