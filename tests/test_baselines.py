@@ -18,6 +18,8 @@ from mrabs_ctrl.controllers.baselines import (
     bang_bang_controller,
     rule_based_controller,
 )
+from mrabs_ctrl.controllers.baselines import rule_based as rb_mod
+from mrabs_ctrl.controllers.baselines.rule_based import actuator_time
 from mrabs_ctrl.controllers.protocol import (
     M_CURRENT,
     M_SLIP,
@@ -25,6 +27,7 @@ from mrabs_ctrl.controllers.protocol import (
     M_V,
 )
 from mrabs_ctrl.design.params import G
+from mrabs_ctrl.magnetic.brake_model import coil_time_constant
 
 DT = 1e-3  # control sample time [s]
 DEMAND = 6.0  # driver's demand = I_max [A]
@@ -109,8 +112,22 @@ def test_bang_bang_hysteresis_slows_the_limit_cycle(qc) -> None:
 A_MINUS, A_PLUS, A_BIG = 1.4 * G, 0.8 * G, 4.5 * G
 
 
+def relative(qc, release=200.0, reapply=20.0, build=9.0, hold=0.0165) -> dict:
+    """The factory's actuator-relative options that give these rates [A/s] and hold [s] on
+    the quarter car's brake (rates in i_max / tau_a, times in tau_a)."""
+    i_max, tau = qc.brakes[0].mr.driver.i_max, actuator_time(qc, 0)
+    return {
+        "release_rate": release * tau / i_max,
+        "reapply_rate": reapply * tau / i_max,
+        "build_rate": build * tau / i_max,
+        "hold_time": hold / tau,
+    }
+
+
 @pytest.fixture()
 def rb(qc):
+    """The kernel tests' cycle in absolute numbers: release 200 A/s, reapply 20 A/s,
+    build 9 A/s, hold 16.5 ms."""
     return rule_based_controller(
         qc,
         a_minus=A_MINUS,
@@ -118,12 +135,9 @@ def rb(qc):
         a_big=A_BIG,
         speed_drop=0.5,
         speed_drop_fraction=0.03,
-        release_rate=200.0,
-        reapply_rate=20.0,
-        build_rate=9.0,
-        hold_time=0.0165,
         reapply_step=0.6,
         release_floor=0.2,
+        **relative(qc),
     )
 
 
@@ -223,6 +237,80 @@ def test_rule_based_low_friction_releases_further_without_reacceleration(rb) -> 
     u_a, s = rb.step(s, meas(decel=3.0))
     u_b, s = rb.step(s, meas(decel=3.0))
     assert phase(s) == 4 and u_b == pytest.approx(u_a - 0.2) and u_a < u  # releasing on
+
+
+def test_rule_based_stable_wheel_without_reacceleration_is_rebuilt(rb) -> None:
+    """A release that brings a still-stable wheel back shows no reacceleration +a; after
+    recover_time (2 actuator time constants by default) without it, and without the wheel
+    diverging again, the cycle rebuilds (phase 7) instead of waiting at a low command."""
+    s = rb.init()
+    _, s = rb.step(s, meas(first=1.0))
+    _, s = rb.step(s, meas(decel=A_MINUS + 600.0))  # -> 2
+    _, s = rb.step(s, meas(decel=A_MINUS + 600.0))  # -> 3
+    _, s = rb.step(s, meas(decel=3.0))  # -> 4
+    assert phase(s) == 4
+    wait = rb.gains[0, rb_mod._RB_TREC]
+    assert wait == pytest.approx(rb_mod.RECOVER_TIME * actuator_time_of(rb))
+    n = 0
+    while phase(s) == 4:
+        _, s = rb.step(s, meas(decel=3.0))
+        n += 1
+        assert n < 10_000
+    assert phase(s) == 7 and n == pytest.approx(wait / DT, abs=1.5)
+
+
+def test_rule_based_stops_on_a_dry_road_with_the_slow_coil(qc) -> None:
+    """Quarter car on dry concrete from 25 m/s with the derived coil: the build crosses -a
+    before the friction peak and the release brings the still-stable wheel back without
+    reacceleration. With the phase-4 bound the cycle rebuilds and stops shorter than a
+    locked wheel, without lock; without it (the cycle as it was) the command stays at zero
+    and the car rolls on past a locked wheel's stopping distance (or does not stop)."""
+    kw = dict(road="concrete_dry", speed=25.0)
+    none = simulate(qc, "none", **kw).metrics
+    res = simulate(qc, make_controller("rule_based", qc), **kw)
+    assert res.stopped and res.metrics["lock_time"] == 0.0
+    assert res.metrics["stopping_distance"] < none["stopping_distance"]
+    old = simulate(qc, make_controller("rule_based", qc, recover_time=1e6), **kw)
+    assert not old.stopped or old.metrics["stopping_distance"] > none["stopping_distance"]
+
+
+def actuator_time_of(ctrl) -> float:
+    return ctrl.info["actuator_time"][0]
+
+
+def test_rule_based_rates_scale_with_the_actuator(qc) -> None:
+    """The same relative constants on the derived coil (small-signal lag ~0.16 s) and on the
+    hydraulic brake (20 ms lag + 10 ms delay): rates [A/s] are RATE * i_max / tau_a, holds
+    HOLD * tau_a, tau_a read from the design; a near-instant actuator is held at the floor."""
+    import dataclasses
+
+    from mrabs_ctrl.design import check_design
+    from mrabs_ctrl.design.params import CoilOverride
+
+    i_max = qc.brakes[0].mr.driver.i_max
+    hyd = dataclasses.replace(qc, brake="hydraulic")
+    wb = qc.brakes[0]
+    fast_mr = dataclasses.replace(
+        wb.mr,
+        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
+        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
+        override=CoilOverride(inductance=2e-4, alpha=None),
+    )
+    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=fast_mr),)))
+    taus = {
+        "mr": coil_time_constant(wb.mr),
+        "hydraulic": wb.hydraulic.lag + wb.hydraulic.delay,
+        "fast": rb_mod.ACTUATOR_TIME_FLOOR,
+    }
+    assert taus["mr"] > taus["hydraulic"] > taus["fast"] > coil_time_constant(fast_mr)
+    for key, d in (("mr", qc), ("hydraulic", hyd), ("fast", fast)):
+        g = rule_based_controller(d).gains[0]
+        tau = taus[key]
+        assert g[rb_mod._RB_RREL] == pytest.approx(rb_mod.RELEASE_RATE * i_max / tau)
+        assert g[rb_mod._RB_RAPP] == pytest.approx(rb_mod.REAPPLY_RATE * i_max / tau)
+        assert g[rb_mod._RB_RSLOW] == pytest.approx(rb_mod.BUILD_RATE * i_max / tau)
+        assert g[rb_mod._RB_THOLD] == pytest.approx(rb_mod.HOLD_TIME * tau)
+        assert g[rb_mod._RB_TREC] == pytest.approx(rb_mod.RECOVER_TIME * tau)
 
 
 def test_rule_based_locked_wheel_is_released(rb) -> None:

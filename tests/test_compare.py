@@ -151,11 +151,25 @@ def test_brake_comparison_report_and_dict(bb_cmp) -> None:
     assert d["hydraulic"]["actuator_unit"] == "Pa" and "result" not in d["hydraulic"]
 
 
+def _lock_speeds(run) -> np.ndarray:
+    """Body speeds [m/s] at the samples where a wheel is locked under ABS (slip > 0.9)."""
+    res = run.result
+    locked = np.any(res.slip > 0.9, axis=1) & res.abs_active
+    return res.v[locked]
+
+
 def test_compare_brakes_accepts_a_built_controller(qc) -> None:
+    """A built controller runs on both brakes. The rule-based cycle on snow: the hydraulic
+    brake (30 ms) never lets the wheel lock; the derived coil only at the end of the stop
+    (below a quarter of the initial speed), where the slip dynamics, whose pole grows like
+    1 / v, outrun the coil's release at the low currents snow needs (its lag there is
+    0.3-0.4 s: the inner loop drives the field down with only K i)."""
     c = make_controller("rule_based", qc)
     cmp = compare_brakes(qc, c, road="snow", speed=SPEED)
     assert cmp.controller == "rule_based"
-    assert cmp.mr.lock_time == 0.0
+    assert cmp.hydraulic.lock_time == 0.0
+    assert np.all(_lock_speeds(cmp.mr) < 0.25 * SPEED)
+    assert cmp.mr.stopped and cmp.mr.efficiency > 0.0
 
 
 def test_compare_brakes_rejects_brake_and_options_with_a_controller(qc) -> None:
@@ -184,10 +198,14 @@ def test_controller_table_shape_and_lookup(table) -> None:
 
 
 def test_controller_table_physics(table) -> None:
-    """Without ABS the wheel locks and the stop is longest; both baselines beat it."""
+    """Without ABS the wheel locks and the stop is longest; both baselines beat it. The
+    baselines do not lock, except the rule-based cycle at the end of the stop on snow
+    (derived coil: see test_compare_brakes_accepts_a_built_controller), and then for at
+    most a tenth of the time the wheel stays locked without ABS."""
     lock = table.matrix("lock_time")
     dist = table.matrix("stopping_distance")
-    assert np.all(lock[0] > 0.0) and np.all(lock[1:] == 0.0)
+    assert np.all(lock[0] > 0.0) and np.all(lock[1] == 0.0) and lock[2, 0] == 0.0
+    assert lock[2, 1] <= 0.1 * lock[0, 1]
     assert np.all(dist[1:] < dist[0])
     ideal = table.matrix("ideal_distance")
     np.testing.assert_allclose(ideal, np.broadcast_to(ideal[0], ideal.shape))  # per road

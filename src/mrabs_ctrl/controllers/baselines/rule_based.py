@@ -15,6 +15,7 @@ import numpy as np
 
 from ...design.params import Design, G
 from ...errors import InputError
+from ...magnetic.brake_model import coil_time_constant
 from ..protocol import (
     KERNEL_SIGNATURE,
     M_ACTIVE,
@@ -27,7 +28,56 @@ from ..protocol import (
     Controller,
 )
 
-__all__ = ["PHASES", "rule_based_controller"]
+__all__ = [
+    "ACTUATOR_TIME_FLOOR",
+    "BUILD_RATE",
+    "HOLD_TIME",
+    "PHASES",
+    "REAPPLY_RATE",
+    "REAPPLY_STEP",
+    "RECOVER_TIME",
+    "RELEASE_FLOOR",
+    "RELEASE_RATE",
+    "actuator_time",
+    "rule_based_controller",
+]
+
+# Actuator-relative constants: rates in i_max per actuator time constant tau_a (actuator_time:
+# the coil's small-signal lag on its driver, or the hydraulic lag + delay), times in tau_a,
+# so the same cycle runs on a 20 ms or a 0.16 s actuator. Tuned (stop on every road, no lock
+# on dry roads, fewest locks elsewhere) on a set disjoint from the validation matrix of
+# tests/test_closed_loop.py (100 km/h; quarter car asphalt_dry / asphalt_wet / snow,
+# motorcycle asphalt_wet / cobblestone_wet / snow): quarter car concrete_dry,
+# cobblestone_dry, cobblestone_wet, magic_formula_dry at 100 km/h, asphalt_dry at 80,
+# asphalt_wet at 60, snow at 80; motorcycle asphalt_dry, concrete_dry, cobblestone_dry at 100,
+# asphalt_wet at 60, snow at 80, cobblestone_wet at 80; MR brake, checked on the hydraulic.
+RELEASE_RATE = 10.0
+"""Release ramp [i_max / tau_a]: all of i_max in a tenth of the actuator's time constant,
+i.e. a step for the actuator; the release is as fast as the actuator can follow. (0.67, the
+old 200 A/s on a 6 A / 20 ms coil, lets the slow coil's current keep rising for ~0.1 s after
+the release starts: the wheel locks on wet asphalt at 60 km/h.)"""
+REAPPLY_RATE = 0.3
+"""Fast reapply ramp (phase 5) [i_max / tau_a]."""
+BUILD_RATE = 0.1
+"""Slow build ramp (phase 7) [i_max / tau_a] (0.03, the old rate in these units, rebuilds
+the 0.16 s coil at ~4 A/s: quarter-car dry-road efficiency 0.60-0.65 on the tuning set;
+0.1: 0.71-0.81; 0.2 locks more on snow)."""
+HOLD_TIME = 0.8
+"""Longest phase-4 hold without +a before releasing further [tau_a] (the old 16 ms on the
+20 ms coil)."""
+RECOVER_TIME = 2.0
+"""Longest phase-4 wait for +a before rebuilding [tau_a]. A slow actuator's release can
+bring a wheel that was still stable (a ``-a`` crossing during a fast build on a dry road)
+back without the reacceleration +a that ends phase 4; without this bound the cycle waited
+there at zero command and the vehicle did not stop (quarter car, dry asphalt: efficiency
+0.085). 1 tau_a recovers faster on dry roads but rebuilds before a wheel on snow has
+reaccelerated (more locks), 3 the reverse."""
+REAPPLY_STEP = 0.6
+"""Phase-7 start between the lowest and the starting command of the last release [-]."""
+RELEASE_FLOOR = 0.0
+"""Phase-3 release floor, fraction of the command at the release start [-]: none. A slow
+actuator's current lags the command, so any floor holds the torque up while the wheel
+diverges (0.2, the old value, and 0.1 lock more often on the tuning set)."""
 
 PHASES: dict[int, str] = {
     1: "build (driver demand)",
@@ -54,7 +104,8 @@ _RB_STEP = 9  # phase-7 start, fraction between the lowest and the starting rele
 _RB_FLOOR = 10  # phase-3 release floor, fraction of the last release level [-]
 _RB_DVREL = 11  # phase-2 speed-drop threshold relative to the wheel speed at -a [-]
 _RB_VLOCK = 12  # wheel circumferential speed below which the wheel counts as locked [m/s]
-_RB_NG = 13
+_RB_TREC = 13  # phase 4: without +a for this long, the release has acted: rebuild [s]
+_RB_NG = 14
 # state layout
 _S_PHASE = 0  # phase number (PHASES)
 _S_CMD = 1  # current command [A]
@@ -133,6 +184,8 @@ def _rule_based_kernel(g, s, m):
         elif dec > a_minus:
             s[_S_ILOCK] = cmd
             nxt = 3
+        elif s[_S_TIMER] > g[_RB_TREC]:
+            nxt = 7  # no reacceleration, no divergence: the wheel was stable; rebuild
         elif s[_S_TIMER] > g[_RB_THOLD]:
             cmd = max(cmd - g[_RB_RREL] * dt, 0.0)  # low friction: release further until +a
             s[_S_IMIN] = min(s[_S_IMIN], cmd)
@@ -166,6 +219,29 @@ def _rule_based_kernel(g, s, m):
     return cmd
 
 
+ACTUATOR_TIME_FLOOR = 0.02
+"""Shortest actuator time constant the cycle scales with [s]: below it the wheel, not the
+actuator, sets how fast the cycle may go (the slip pole, ~10-50 1/s at ABS speeds; the
+1 ms control sample), so a faster actuator runs the cycle of a 20 ms one."""
+
+
+def actuator_time(design: Design, wheel: int) -> float:
+    """The active actuator's small-signal lag of ``wheel`` [s], read from the design.
+
+    MR: the coil on its driver at ``i_max / 2``
+    (:func:`~mrabs_ctrl.magnetic.brake_model.coil_time_constant`: ``L_inc / (R_c + K)`` plus
+    the solid steel's eddy secondary, or the ``ideal_current`` lag); hydraulic: its pressure
+    lag plus its transport delay (docs/model.md#mr-brake); not below
+    :data:`ACTUATOR_TIME_FLOOR`.
+    """
+    wb = design.brakes[wheel]
+    if design.brake == "hydraulic":
+        tau = wb.hydraulic.lag + wb.hydraulic.delay
+    else:
+        tau = coil_time_constant(wb.mr)
+    return max(float(tau), ACTUATOR_TIME_FLOOR)
+
+
 def rule_based_controller(
     design: Design,
     *,
@@ -174,15 +250,16 @@ def rule_based_controller(
     a_plus: float = 0.8 * G,
     a_big: float = 4.5 * G,
     speed_drop: float = 0.5,
-    release_rate: float = 200.0,
-    reapply_rate: float = 20.0,
-    build_rate: float = 9.0,
-    hold_time: float = 0.016,
+    release_rate: float = RELEASE_RATE,
+    reapply_rate: float = REAPPLY_RATE,
+    build_rate: float = BUILD_RATE,
+    hold_time: float = HOLD_TIME,
     decel_filter: float = 0.0,
-    reapply_step: float = 0.6,
-    release_floor: float = 0.2,
+    reapply_step: float = REAPPLY_STEP,
+    release_floor: float = RELEASE_FLOOR,
     speed_drop_fraction: float = 0.03,
     lock_speed: float = 1.0,
+    recover_time: float = RECOVER_TIME,
 ) -> Controller:
     """Production-style ABS cycle on wheel speed and wheel deceleration only.
 
@@ -210,6 +287,7 @@ def rule_based_controller(
               | without +a: release on at | -d > A         (high friction)     | 5
               | release_rate              | -d fell below +a after exceeding it| 7
               |                           | d > a          (still diverging)   | 3
+              |                           | recover_time without +a (stable)   | 7
           5   | reapply at reapply_rate   | -d <= A                            | 6
           6   | hold                      | -d > A                             | 5
               |                           | -d <= +a                           | 7
@@ -235,8 +313,16 @@ def rule_based_controller(
     caused by a fast build (slip still rising on the stable side of the friction peak) ends
     in phase 7 instead.
 
-    Threshold choice (one set for both vehicles; defaults, tuned on the validation matrix of
-    ``tests/test_closed_loop.py`` at 100 km/h):
+    Rates and times are actuator-relative (:func:`actuator_time`, ``tau_a``: the coil's
+    small-signal lag on its driver, or the hydraulic lag plus delay, not below
+    :data:`ACTUATOR_TIME_FLOOR`): a rate ``r`` ramps the command at ``r i_max / tau_a``
+    [A/s], a time ``t`` lasts ``t tau_a`` [s]. The same cycle then runs on any brake; the
+    actuator's lag, not the tyre, sets how soon a release or a build takes effect. The
+    module constants (:data:`RELEASE_RATE` ... :data:`RECOVER_TIME`) record the set they
+    were tuned on, which excludes the validation matrix of ``tests/test_closed_loop.py``.
+
+    Threshold choice (one set for both vehicles; the deceleration thresholds are the
+    earlier version's, chosen on the 20 ms coil):
 
     - ``-a = 1.4 g``: must exceed the largest body deceleration of a stable stop, ``mu* g``
       = 1.17 g on dry asphalt (the motorcycle is also lift-capped at ``g a/h`` = 1.17 g),
@@ -250,11 +336,11 @@ def rule_based_controller(
     - ``+A = 4.5 g``: after a release the wheel reaccelerates at up to 2.5-4 g on snow and
       3.5-5 g on wet cobblestone but 9-30 g on asphalt (measured), so ``+A`` flags high
       friction, where the command is reapplied fast.
-    - Rates: release 200 A/s (the full 6 A in 30 ms, about as fast as the 20 ms coil can
-      follow), reapply 20 A/s, slow build 9 A/s; ``hold_time`` 16 ms, ``release_floor``
-      0.2, ``reapply_step`` 0.6, ``speed_drop`` 0.5 m/s, ``speed_drop_fraction`` 0.03,
-      ``lock_speed`` 1 m/s (half the 2 m/s ABS cut-off). Measured efficiency at 100 km/h
-      with the MR brake: 0.88-0.93 on the validation roads of both vehicles, no lock.
+    - ``speed_drop`` 0.5 m/s, ``speed_drop_fraction`` 0.03, ``lock_speed`` 1 m/s (half the
+      2 m/s ABS cut-off), ``reapply_step`` 0.6.
+    - Rates and times: :data:`RELEASE_RATE` (a step for the actuator), :data:`REAPPLY_RATE`,
+      :data:`BUILD_RATE`, :data:`HOLD_TIME`, :data:`RECOVER_TIME`, :data:`RELEASE_FLOOR`
+      (their docstrings give the reasons and the tuning set).
 
     Parameters
     ----------
@@ -272,13 +358,13 @@ def rule_based_controller(
         Phase-2 release threshold on the wheel's speed lag behind the ``-a`` line [m/s]
         (absolute part of ``dv_rel``).
     release_rate : float
-        Command ramp while releasing [A/s].
+        Command ramp while releasing [i_max / tau_a].
     reapply_rate : float
-        Command ramp while reacceleration exceeds ``+A`` [A/s].
+        Command ramp while reacceleration exceeds ``+A`` [i_max / tau_a].
     build_rate : float
-        Slow command ramp of phase 7 [A/s].
+        Slow command ramp of phase 7 [i_max / tau_a].
     hold_time : float
-        Longest hold in phase 4 without reaching ``+a`` before releasing further [s].
+        Longest hold in phase 4 without reaching ``+a`` before releasing further [tau_a].
     decel_filter : float
         Time constant of a first-order filter on the measured deceleration [s] (0: none;
         use a few ms with an encoder).
@@ -294,11 +380,15 @@ def rule_based_controller(
     lock_speed : float
         Wheel circumferential speed ``omega R`` below which the wheel counts as locked
         [m/s]; keep it below the ABS cut-off speed.
+    recover_time : float
+        Longest phase-4 wait for ``+a`` before rebuilding (phase 7) [tau_a]; longer than
+        ``hold_time`` (else phase 4 never releases further).
 
     Returns
     -------
     Controller
-        Name ``"rule_based"``; gains ``(n_wheels, 13)``, state ``(n_wheels, 9)`` =
+        Name ``"rule_based"``; gains ``(n_wheels, 14)`` in absolute units ([A/s], [s]),
+        ``info["actuator_time"]`` the ``tau_a`` per wheel [s]; state ``(n_wheels, 9)`` =
         ``[phase, command, timer, speed drop, filtered decel, i_lock, +a seen, i_min,
         v_w0]``.
 
@@ -319,6 +409,7 @@ def rule_based_controller(
         "build_rate": build_rate,
         "speed_drop_fraction": speed_drop_fraction,
         "lock_speed": lock_speed,
+        "recover_time": recover_time,
     }
     for key, val in vals.items():
         x = float(val)
@@ -329,7 +420,10 @@ def rule_based_controller(
             f"rule_based: a_big = {a_big!r} m/s^2 must exceed a_plus = {a_plus!r} m/s^2 "
             "(+A is the large reacceleration threshold)"
         )
-    for key, val in (("hold_time", hold_time), ("decel_filter", decel_filter)):
+    for key, val in (
+        ("hold_time", hold_time),
+        ("decel_filter", decel_filter),
+    ):
         x = float(val)
         if not (math.isfinite(x) and x >= 0.0):
             raise InputError(f"rule_based: {key} = {val!r} must be a finite number >= 0 [s]")
@@ -354,6 +448,16 @@ def rule_based_controller(
     row[_RB_DVREL] = speed_drop_fraction
     row[_RB_VLOCK] = lock_speed
     n = design.vehicle.n_wheels
+    rows = np.tile(row, (n, 1))
+    taus = []
+    for w in range(n):
+        i_max, tau = design.brakes[w].mr.driver.i_max, actuator_time(design, w)
+        taus.append(tau)
+        rows[w, _RB_RREL] = release_rate * i_max / tau
+        rows[w, _RB_RAPP] = reapply_rate * i_max / tau
+        rows[w, _RB_RSLOW] = build_rate * i_max / tau
+        rows[w, _RB_THOLD] = hold_time * tau
+        rows[w, _RB_TREC] = recover_time * tau
     state = np.zeros((n, _N_RB_STATE))
     state[:, _S_PHASE] = 1.0
     info = {key: float(val) for key, val in vals.items()}
@@ -362,5 +466,6 @@ def rule_based_controller(
         decel_filter=float(decel_filter),
         reapply_step=step,
         release_floor=floor,
+        actuator_time=tuple(taus),
     )
-    return Controller("rule_based", np.tile(row, (n, 1)), state, _rule_based_kernel, info)
+    return Controller("rule_based", rows, state, _rule_based_kernel, info)
