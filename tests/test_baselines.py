@@ -13,13 +13,13 @@ import pytest
 
 from conftest import meas as _meas
 from mrabs_ctrl import make_controller, simulate
+from mrabs_ctrl.controllers.actuator import actuator_time
 from mrabs_ctrl.controllers.baselines import (
     PHASES,
     bang_bang_controller,
     rule_based_controller,
 )
 from mrabs_ctrl.controllers.baselines import rule_based as rb_mod
-from mrabs_ctrl.controllers.baselines.rule_based import actuator_time
 from mrabs_ctrl.controllers.protocol import (
     M_CURRENT,
     M_SLIP,

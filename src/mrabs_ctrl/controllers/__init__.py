@@ -7,7 +7,8 @@ builds one by name for a design (or from a controller design file, ``design_file
 Layout, each layer importing only those below it (``tests/test_architecture.py`` checks that
 the import graph has no cycle)::
 
-    protocol, torque_map, defaults, schema, margin_check      shared pieces
+    protocol, torque_map, defaults, schema, margin_check,     shared pieces
+    actuator
     pid/, smc/, fuzzy/:  kernel <- record <- design           one package per designed kind
     baselines/ (bang_bang, rule_based), trivial               fixed-rule controllers
     designfile                                                generic design-file reader/writer

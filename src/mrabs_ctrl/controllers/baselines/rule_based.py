@@ -15,7 +15,7 @@ import numpy as np
 
 from ...design.params import Design, G
 from ...errors import InputError
-from ...magnetic.brake_model import coil_time_constant
+from ..actuator import actuator_time
 from ..protocol import (
     KERNEL_SIGNATURE,
     M_ACTIVE,
@@ -38,7 +38,6 @@ __all__ = [
     "RECOVER_TIME",
     "RELEASE_FLOOR",
     "RELEASE_RATE",
-    "actuator_time",
     "rule_based_controller",
 ]
 
@@ -52,19 +51,19 @@ __all__ = [
 # asphalt_wet at 60, snow at 80; motorcycle asphalt_dry, concrete_dry, cobblestone_dry at 100,
 # asphalt_wet at 60, snow at 80, cobblestone_wet at 80; MR brake, checked on the hydraulic.
 RELEASE_RATE = 10.0
-"""Release ramp [i_max / tau_a]: all of i_max in a tenth of the actuator's time constant,
-i.e. a step for the actuator; the release is as fast as the actuator can follow. (0.67, the
-old 200 A/s on a 6 A / 20 ms coil, lets the slow coil's current keep rising for ~0.1 s after
-the release starts: the wheel locks on wet asphalt at 60 km/h.)"""
+"""Release ramp [i_max / tau_a]: a step for the actuator. (0.67, the old 200 A/s on a 6 A,
+20 ms coil, lets the slow coil's current rise ~0.1 s into the release: locks at 60 km/h.)"""
+ACTUATOR_TIME_FLOOR = 0.02
+"""Shortest actuator time constant the cycle scales with [s]: below it the wheel, not the
+actuator, sets how fast the cycle may go (the slip pole, ~10-50 1/s at ABS speeds; the
+1 ms control sample), so a faster actuator runs the cycle of a 20 ms one."""
 REAPPLY_RATE = 0.3
 """Fast reapply ramp (phase 5) [i_max / tau_a]."""
 BUILD_RATE = 0.1
-"""Slow build ramp (phase 7) [i_max / tau_a] (0.03, the old rate in these units, rebuilds
-the 0.16 s coil at ~4 A/s: quarter-car dry-road efficiency 0.60-0.65 on the tuning set;
-0.1: 0.71-0.81; 0.2 locks more on snow)."""
+"""Slow build ramp (phase 7) [i_max / tau_a] (the old 0.03: quarter-car dry-road efficiency
+0.60-0.65 on the tuning set, 0.1: 0.71-0.81; 0.2 locks more on snow)."""
 HOLD_TIME = 0.8
-"""Longest phase-4 hold without +a before releasing further [tau_a] (the old 16 ms on the
-20 ms coil)."""
+"""Longest phase-4 hold without +a before releasing further [tau_a] (the old 16 ms)."""
 RECOVER_TIME = 2.0
 """Longest phase-4 wait for +a before rebuilding [tau_a]. A slow actuator's release can
 bring a wheel that was still stable (a ``-a`` crossing during a fast build on a dry road)
@@ -219,29 +218,6 @@ def _rule_based_kernel(g, s, m):
     return cmd
 
 
-ACTUATOR_TIME_FLOOR = 0.02
-"""Shortest actuator time constant the cycle scales with [s]: below it the wheel, not the
-actuator, sets how fast the cycle may go (the slip pole, ~10-50 1/s at ABS speeds; the
-1 ms control sample), so a faster actuator runs the cycle of a 20 ms one."""
-
-
-def actuator_time(design: Design, wheel: int) -> float:
-    """The active actuator's small-signal lag of ``wheel`` [s], read from the design.
-
-    MR: the coil on its driver at ``i_max / 2``
-    (:func:`~mrabs_ctrl.magnetic.brake_model.coil_time_constant`: ``L_inc / (R_c + K)`` plus
-    the solid steel's eddy secondary, or the ``ideal_current`` lag); hydraulic: its pressure
-    lag plus its transport delay (docs/model.md#mr-brake); not below
-    :data:`ACTUATOR_TIME_FLOOR`.
-    """
-    wb = design.brakes[wheel]
-    if design.brake == "hydraulic":
-        tau = wb.hydraulic.lag + wb.hydraulic.delay
-    else:
-        tau = coil_time_constant(wb.mr)
-    return max(float(tau), ACTUATOR_TIME_FLOOR)
-
-
 def rule_based_controller(
     design: Design,
     *,
@@ -313,8 +289,9 @@ def rule_based_controller(
     caused by a fast build (slip still rising on the stable side of the friction peak) ends
     in phase 7 instead.
 
-    Rates and times are actuator-relative (:func:`actuator_time`, ``tau_a``: the coil's
-    small-signal lag on its driver, or the hydraulic lag plus delay, not below
+    Rates and times are actuator-relative (``tau_a``:
+    :func:`~mrabs_ctrl.controllers.actuator.actuator_time`, the coil's small-signal lag
+    on its driver or the hydraulic lag plus delay, not below
     :data:`ACTUATOR_TIME_FLOOR`): a rate ``r`` ramps the command at ``r i_max / tau_a``
     [A/s], a time ``t`` lasts ``t tau_a`` [s]. The same cycle then runs on any brake; the
     actuator's lag, not the tyre, sets how soon a release or a build takes effect. The
@@ -451,7 +428,8 @@ def rule_based_controller(
     rows = np.tile(row, (n, 1))
     taus = []
     for w in range(n):
-        i_max, tau = design.brakes[w].mr.driver.i_max, actuator_time(design, w)
+        i_max = design.brakes[w].mr.driver.i_max
+        tau = max(actuator_time(design, w), ACTUATOR_TIME_FLOOR)
         taus.append(tau)
         rows[w, _RB_RREL] = release_rate * i_max / tau
         rows[w, _RB_RAPP] = reapply_rate * i_max / tau
