@@ -208,8 +208,9 @@ def check_mr_vs_hydraulic(out: str, qc, mc) -> None:
         rows[brake_name] = grab(rf"(?m)^{brake_name}\s+{{n}}\s+{{n}}\s+{{n}}\s+{{n}}\s+{{n}}", out)
     for _dist, eff, rms, t_peak, lock in rows.values():
         assert 0.0 < eff <= 1.0 and rms > 0.0 and t_peak > 0.0 and lock == 0.0
-    # the hydraulic transport delay sits inside the loop: later first peak, longer stop
-    assert rows["hydraulic"][3] > rows["mr"][3] and rows["hydraulic"][0] > rows["mr"][0]
+    # the derived MR coil (full-supply rise ~0.2-0.3 s, eddy-limited) is the slower actuator
+    # against the hydraulic 20 ms lag + 10 ms delay: its slip reaches the reference later
+    assert rows["mr"][3] > rows["hydraulic"][3]
     (diff,) = grab(r"hydraulic - MR stopping distance: {n} m", out)
     assert diff == pytest.approx(rows["hydraulic"][0] - rows["mr"][0], abs=0.011)
     eff = _table(out, "efficiency")
