@@ -38,9 +38,16 @@ from conftest import (
     REFERENCE_CONTROLLERS,
 )
 from mrabs_ctrl import Controller, Design, SimResult, load_design, make_controller, simulate_batch
-from mrabs_ctrl.compare import compare_brakes
+from mrabs_ctrl.compare import (
+    ActuatorCeiling,
+    TorqueEnvelope,
+    ceiling_stop,
+    compare_brakes,
+    torque_envelope,
+)
 from mrabs_ctrl.design import G, check_design
 from mrabs_ctrl.design.params import CoilOverride
+from mrabs_ctrl.metrics import PEAK_DROP
 from mrabs_ctrl.tyre import get_road
 from mrabs_ctrl.vehicle import rear_lift_deceleration
 
@@ -52,9 +59,6 @@ MATRIX = {
     "quarter_car": ("asphalt_dry", "asphalt_wet", "snow"),
 }
 ETA_DESIGNED = 0.95  # efficiency the designed slip controllers must reach [-]
-# Where the driver's 0.2 s demand ramp alone caps the efficiency below 0.95 (measured, see
-# test_ramp_ceiling_on_dry_asphalt): the designed controllers must come within 0.01 of it.
-RAMP_LIMITED = {("quarter_car", "asphalt_dry"): 0.94}
 ETA_BASELINE = 0.85  # efficiency the baselines must reach [-]
 # Energy closure error (metrics: kinetic energy lost against brake + tyre-slip + resistance
 # work, relative): RK4 at the 0.1 ms plant step closes to ~1e-8 on every stop of this file
@@ -62,71 +66,34 @@ ETA_BASELINE = 0.85  # efficiency the baselines must reach [-]
 # 1e-6 leaves room for platform round-off, none for a missing or wrong energy term.
 CLOSURE_TOL = 1e-6  # [-]
 SLIP_BAND = 0.02  # mu-jump: slip error band [-]
-SETTLE = 0.3  # mu-jump: time allowed to come back into the band [s]
+SETTLE = 0.3  # mu-jump: time allowed to come back into the band with a fast actuator [s]
 SETTLE_WINDOW = 0.5  # mu-jump: the band must then hold for this long [s]
 WORKERS = 2
 
-# --- the derived coil and its fast oracle -------------------------------------------------------
+# --- the derived coil and its physical ceiling --------------------------------------------------
 # The shipped MR brakes' coils follow from their magnetic circuits (docs/model.md#mr-brake,
-# docs/model.md#magnetic-circuit): small-signal lag 0.1-0.2 s (L_inc / (R_c + K) plus the
-# solid steel's eddy secondary), full-supply rise 200-290 ms, and a field torque at i_max only
-# 5-6 % above the dry-asphalt lock torque. Where a cell misses its bar, the same controller
-# (same design procedure) on the same brake with the actuator replaced by a fast one of the
-# same torque limit (ORACLE: ideal_current lag, pinned L = 2e-4 H -> tau < 1 ms, no eddy
-# secondary) measures the physical ceiling the actuator leaves. Measured efficiencies
-# (derived coil, fast oracle), 100 km/h, default 0.2 s demand ramp:
-MEASURED = {
-    ("quarter_car", "pid", "asphalt_dry"): (0.8346, 0.9224),
-    ("quarter_car", "pid", "asphalt_wet"): (0.9040, 0.9663),
-    ("quarter_car", "pid", "snow"): (0.9863, 0.9950),
-    ("quarter_car", "smc", "asphalt_dry"): (0.8328, 0.9175),
-    ("quarter_car", "smc", "asphalt_wet"): (0.8914, 0.9579),
-    ("quarter_car", "smc", "snow"): (0.9823, 0.9951),
-    ("quarter_car", "fuzzy", "asphalt_dry"): (0.8154, 0.9327),
-    ("quarter_car", "fuzzy", "asphalt_wet"): (0.8945, 0.9664),
-    ("quarter_car", "fuzzy", "snow"): (0.9473, 0.9950),
-    ("motorcycle", "pid", "asphalt_wet"): (0.9239, 0.9773),
-    ("motorcycle", "pid", "cobblestone_wet"): (0.9710, 0.9910),
-    ("motorcycle", "pid", "snow"): (0.9878, 0.9951),
-    ("motorcycle", "smc", "asphalt_wet"): (0.8979, 0.9770),
-    ("motorcycle", "smc", "cobblestone_wet"): (0.9601, 0.9913),
-    ("motorcycle", "smc", "snow"): (0.9842, 0.9952),
-    ("motorcycle", "fuzzy", "asphalt_wet"): (0.7886, 0.9773),
-    ("motorcycle", "fuzzy", "cobblestone_wet"): (0.7792, 0.9910),
-    ("motorcycle", "fuzzy", "snow"): (0.8898, 0.9951),
-    ("quarter_car", "bang_bang", "asphalt_dry"): (0.8343, 0.9301),
-    ("quarter_car", "bang_bang", "asphalt_wet"): (0.9036, 0.9642),
-    ("quarter_car", "bang_bang", "snow"): (0.9828, 0.9945),
-    ("quarter_car", "rule_based", "asphalt_dry"): (0.0849, 0.7374),
-    ("quarter_car", "rule_based", "asphalt_wet"): (0.8262, 0.8675),
-    ("quarter_car", "rule_based", "snow"): (0.8640, 0.9595),
-    ("motorcycle", "bang_bang", "asphalt_wet"): (0.9223, 0.9764),
-    ("motorcycle", "bang_bang", "cobblestone_wet"): (0.9639, 0.9913),
-    ("motorcycle", "bang_bang", "snow"): (0.9795, 0.9942),
-    ("motorcycle", "rule_based", "asphalt_wet"): (0.8538, 0.8763),
-    ("motorcycle", "rule_based", "cobblestone_wet"): (0.8792, 0.9508),
-    ("motorcycle", "rule_based", "snow"): (0.8480, 0.9523),
-}
-# Cells where the derived coil lets a wheel lock (measured lock time [s]); the oracle does
-# not lock there. Checked by test_actuator_limited_locks (strict xfail: it fails loudly the
-# day they stop locking) instead of the matrix's no-lock assertion.
-LOCKING = {
-    ("motorcycle", "fuzzy", "asphalt_wet"): 3.58,
-    ("motorcycle", "fuzzy", "cobblestone_wet"): 2.49,
-    ("motorcycle", "bang_bang", "cobblestone_wet"): 0.05,
-    ("motorcycle", "bang_bang", "snow"): 0.29,
-    ("quarter_car", "rule_based", "asphalt_wet"): 0.08,
-    ("quarter_car", "rule_based", "snow"): 1.27,
-    ("motorcycle", "rule_based", "asphalt_wet"): 0.20,
-    ("motorcycle", "rule_based", "cobblestone_wet"): 0.71,
-    ("motorcycle", "rule_based", "snow"): 4.54,
-}
-# The quarter car on dry asphalt: with the 0.2 s demand ramp and only 5 % torque above the
-# peak-friction torque at i_max, even the fast oracle stays at 0.92-0.93 (the brake needs
-# nearly all of i_max to reach the peak, so the spin-down to the reference is slow).
-ORACLE_FLOOR = {("quarter_car", "asphalt_dry"): 0.91}
-ORDER_TOL = 0.002  # a faster actuator of the same torque does not do worse (round-off) [-]
-REGRESSION_TOL = 0.01  # the derived-coil result may not fall below its measurement by more
+# docs/model.md#magnetic-circuit): full-supply rise 200-290 ms with the solid steel's eddy
+# secondary, and a field torque at i_max only 5-6 % above the dry-asphalt lock torque. No
+# controller can brake better than its actuator lets it: mrabs_ctrl.compare.actuator_ceiling
+# bounds the efficiency of ANY controller with the design's own coil (a point-mass stop whose
+# wheel forces are min(mu* N, T(t)/r), T(t) the torque of the fastest command the driver's
+# ramped demand allows). It is computed without the wheel dynamics, the controller or the
+# sampled loop, so a stop above it is a bug in one of the two (tests/test_ceiling.py).
+CEILING_TOL = 1e-3
+"""A simulated efficiency may pass its actuator ceiling by this much [-]: the ceiling's own
+numerics (RK4 in time at 1 ms, the resistances on the ceiling's speed, second order)."""
+# Where the ceiling is below a bar, no controller can reach the bar with this actuator: the test
+# asserts that (the physics limit, stated in the message) and asks the controller to come within
+# FEEDBACK_GAP of the ceiling. The ceiling holds the tyre force at the friction peak as soon as
+# the torque envelope allows; feedback ABS cannot: it spins the wheel down from the peak to
+# 0.9 x the peak slip, cycles, and hands back to the driver below 2 m/s. What that costs was
+# measured WITHOUT the slow coil, on the fast actuator of the same torque (oracle_design): the
+# designed controllers on the 3 cells where the gap applies (quarter car dry and wet asphalt,
+# motorcycle wet asphalt) lose 0.009-0.027 against the fast actuator's own ceiling (worst:
+# smc, quarter car, dry asphalt; 0.004-0.007 on the other 3 cells); test_fast_actuator_matrix
+# checks that set against this constant, and the derived-coil cells it is applied to are a
+# different set.
+FEEDBACK_GAP = 0.03  # [-]
 
 
 @functools.cache
@@ -136,6 +103,7 @@ def design(vehicle: str) -> Design:
 
 _CACHE: dict[tuple, SimResult] = {}
 CLOSURE: list[float] = []  # every closure error checked in this module
+ROWS: dict[tuple[str, str, str], dict[str, float]] = {}  # the printed matrix
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -143,6 +111,14 @@ def _report_closure():
     yield
     if CLOSURE:
         print(f"\nenergy closure: max {max(CLOSURE):.3g} over {len(CLOSURE)} stops")
+    if ROWS:
+        print("\nvehicle     controller road              eta  ceiling  fast eta  fast ceil  lock")
+        for (v, n, r), row in sorted(ROWS.items()):
+            print(
+                f"{v:<11} {n:<10} {r:<16} {row.get('eta', math.nan):.4f}  "
+                f"{ceiling(v, r).efficiency:.4f}   {row.get('fast', math.nan):.4f}    "
+                f"{ceiling(v, r, fast=True).efficiency:.4f}    {row.get('lock', math.nan):.3f}"
+            )
 
 
 @functools.cache
@@ -163,36 +139,32 @@ def oracle_design(vehicle: str) -> Design:
 
 
 @functools.cache
+def _envelope(vehicle: str, fast: bool, ramp_time: float) -> TorqueEnvelope:
+    d = oracle_design(vehicle) if fast else design(vehicle)
+    return torque_envelope(d, speed=SPEED, ramp_time=ramp_time)
+
+
+@functools.cache
+def ceiling(vehicle: str, road: str, fast: bool = False, ramp_time: float = 0.2) -> ActuatorCeiling:
+    """The actuator ceiling of the derived coil (or of the fast oracle), cached per module."""
+    d = oracle_design(vehicle) if fast else design(vehicle)
+    return ceiling_stop(d, road, SPEED, _envelope(vehicle, fast, ramp_time))
+
+
+@functools.cache
 def controller(vehicle: str, name: str, road: str, oracle: bool = False) -> Controller:
     """One controller per vehicle, kind and design road (controllers are immutable)."""
     return make_controller(name, oracle_design(vehicle) if oracle else design(vehicle), road=road)
 
 
 def oracle_stop(vehicle: str, name: str, road: str) -> SimResult:
+    """The same controller kind and design procedure on the fast oracle (cached)."""
     key = ("oracle", vehicle, name, road)
     if key not in _CACHE:
         d = oracle_design(vehicle)
         ctl = controller(vehicle, name, road, True)
         _CACHE[key] = simulate_batch(d, ctl, [dict(road=road, speed=SPEED)], workers=1)[0]
     return _CACHE[key]
-
-
-def check_against_oracle(vehicle: str, name: str, road: str, res: SimResult, bar: float) -> None:
-    """A cell below its bar: the fast oracle (same controller kind and design procedure,
-    same torque limit) reaches the bar (or the cell's ORACLE_FLOOR), never does worse than
-    the derived coil, does not lock, and the derived result holds its measurement."""
-    eta = res.metrics["efficiency"]
-    fast = oracle_stop(vehicle, name, road)
-    report(fast, road, "  (fast oracle)")
-    check_invariants(fast)
-    assert fast.metrics["lock_time"] == 0.0, f"the oracle locks: {name} on {road}"
-    eta_fast = fast.metrics["efficiency"]
-    assert eta <= eta_fast + ORDER_TOL, f"{name} on {road}: derived {eta:.4f} > fast {eta_fast:.4f}"
-    assert eta_fast >= ORACLE_FLOOR.get((vehicle, road), bar), (
-        f"{name} on {road}: the fast oracle reaches only {eta_fast:.4f} (bar {bar})"
-    )
-    measured = MEASURED[(vehicle, name, road)][0]
-    assert eta >= measured - REGRESSION_TOL, f"{name} on {road}: {eta:.4f} < measured {measured}"
 
 
 def test_the_matrix_covers_every_registered_controller() -> None:
@@ -270,60 +242,139 @@ def matrix_params(names: tuple[str, ...], slow: tuple[str, ...] = ()) -> list:
     ]
 
 
+def record(vehicle: str, name: str, road: str, res: SimResult) -> None:
+    """Print a derived-coil cell with its ceiling and keep it for the module's matrix."""
+    report(res, road, f"  ceiling = {ceiling(vehicle, road).efficiency:.4f}")
+    m = res.metrics
+    ROWS.setdefault((vehicle, name, road), {}).update(eta=m["efficiency"], lock=m["lock_time"])
+
+
+# --- one cell of the matrix ---------------------------------------------------------------------
+def check_cell(vehicle: str, name: str, road: str, res: SimResult, ref: SimResult, bar: float):
+    """Everything a matrix cell (derived coil, 100 km/h, 0.2 s ramp) must satisfy.
+
+    Invariants and current limits; the efficiency at most the actuator ceiling (no controller
+    beats the physics); shorter than no ABS on a road with a friction peak; no lock once ABS
+    engages; and the bar: met where the ceiling reaches it, else the ceiling is below it (no
+    controller can reach the bar with this actuator) and the controller comes within
+    FEEDBACK_GAP of the ceiling.
+    """
+    m = res.metrics
+    eta, top = m["efficiency"], ceiling(vehicle, road).efficiency
+    check_invariants(res)
+    check_current(res)
+    assert eta <= top + CEILING_TOL, f"{name} on {road}: {eta:.4f} above the ceiling {top:.4f}"
+    if has_friction_peak(road):
+        assert m["stopping_distance"] < ref.metrics["stopping_distance"]
+    if m["lock_time"] > 0.0:  # who is responsible: the same design on the fast actuator
+        fast = oracle_stop(vehicle, name, road).metrics["lock_time"]
+        who = (
+            "it locks there too: the controller's"
+            if fast > 0.0
+            else "it does not lock there: the coil's lag, which this controller does not handle"
+        )
+        pytest.fail(
+            f"{name} on {road} locks a wheel {m['lock_time']:.3f} s; the same design on the "
+            f"fast actuator of the same torque locks {fast:.3f} s ({who})"
+        )
+    if top >= bar:
+        assert eta >= bar, f"{name} on {road}: {eta:.4f} < {bar} (the actuator allows {top:.4f})"
+    else:
+        # the physics limit: with this coil no controller can reach the bar here
+        assert top < bar
+        assert eta >= top - FEEDBACK_GAP, (
+            f"{name} on {road}: {eta:.4f}, more than FEEDBACK_GAP = {FEEDBACK_GAP} below the "
+            f"actuator ceiling {top:.4f} (bar {bar} out of reach with this coil)"
+        )
+
+
 # --- the matrix -------------------------------------------------------------------------------
 # the motorcycle rows design 3 roads x 2 wheels (~8 s): full suite; the quick suite keeps the
 # quarter-car rows and the motorcycle's rear-lift stop with every controller
 @pytest.mark.parametrize("vehicle, name", matrix_params(DESIGNED, slow=("motorcycle",)))
 def test_designed_controller_matrix(vehicle: str, name: str) -> None:
-    """pid / smc / fuzzy: efficiency >= 0.95, no lock once ABS engages, current within
-    [0, I_max], and shorter stops than without ABS on every road with a friction peak.
+    """pid / smc / fuzzy on the derived coil: :func:`check_cell` with the bar 0.95.
 
-    One case cannot reach 0.95 with the driver's 0.2 s demand ramp: the quarter car on dry
-    asphalt. ABS can only reduce the demand, so the brake torque (and the tyre force) lags
-    the ideal's instant peak friction for the first ~0.12 s (ceiling ~0.956); spinning the
-    wheel down to the reference slip costs ~0.9 % more, the hand-back to the driver below
-    2 m/s ~0.3 % and the 0.9 x peak reference ~0.2 %: about 0.945 for any controller
-    (bang-bang 0.9455, a constant-current oracle 0.945). There the bar is
-    ``RAMP_LIMITED`` (0.94), and :func:`test_designed_controllers_instant_demand` checks
-    the 0.95 with the ramp removed.
+    Actuator ceilings at 100 km/h with the 0.2 s ramp (printed with the matrix): quarter car
+    0.846 dry asphalt, 0.913 wet, 0.991 snow; motorcycle 0.936 wet asphalt, 0.981 wet
+    cobblestone, 0.995 snow. On dry and wet asphalt the 0.95 bar is out of reach for any
+    controller with these coils (the coil needs 0.2-0.4 s to bring the torque to the friction
+    peak); there the cell must come within FEEDBACK_GAP of its ceiling.
     """
     roads = MATRIX[vehicle]
     runs = stops(vehicle, name, roads)
     base = stops(vehicle, "none", roads)
     for road, res in zip(roads, runs, strict=True):
-        report(res, road)  # the whole row first, then the checks
+        record(vehicle, name, road, res)
     for road, res, ref in zip(roads, runs, base, strict=True):
+        check_cell(vehicle, name, road, res, ref, ETA_DESIGNED)
+
+
+@pytest.mark.parametrize("vehicle, name", matrix_params(BASELINES, slow=("motorcycle",)))
+def test_baseline_matrix(vehicle: str, name: str) -> None:
+    """bang_bang / rule_based on the derived coil: :func:`check_cell` with the bar 0.85
+    (out of reach only on the quarter car on dry asphalt, ceiling 0.846)."""
+    roads = MATRIX[vehicle]
+    runs = stops(vehicle, name, roads)
+    base = stops(vehicle, "none", roads)
+    for road, res in zip(roads, runs, strict=True):
+        record(vehicle, name, road, res)
+    for road, res, ref in zip(roads, runs, base, strict=True):
+        check_cell(vehicle, name, road, res, ref, ETA_BASELINE)
+
+
+@pytest.mark.parametrize(
+    "vehicle, name", matrix_params((*DESIGNED, *BASELINES), slow=("motorcycle",))
+)
+def test_fast_actuator_matrix(vehicle: str, name: str) -> None:
+    """The measurement behind FEEDBACK_GAP: the ABS controllers, same design procedure, on
+    the fast oracle (same torque limit, tau < 1 ms). Invariants, no lock, at most the fast
+    actuator's own ceiling, and the designed controllers within FEEDBACK_GAP of it: what
+    feedback ABS itself costs when the actuator is not the limit. The designed controllers
+    run where FEEDBACK_GAP is applied (the derived coil's ceiling below 0.95: both asphalt
+    cells of the quarter car, wet asphalt on the motorcycle), the baselines everywhere."""
+    for road in MATRIX[vehicle]:
+        if name in DESIGNED and ceiling(vehicle, road).efficiency >= ETA_DESIGNED:
+            continue
+        res = oracle_stop(vehicle, name, road)
+        top = ceiling(vehicle, road, fast=True).efficiency
+        eta = res.metrics["efficiency"]
+        ROWS.setdefault((vehicle, name, road), {}).update(fast=eta)
+        report(res, road, f"  (fast oracle) ceiling = {top:.4f}")
         check_invariants(res)
-        check_current(res)
-        m = res.metrics
-        if (vehicle, name, road) not in LOCKING:
-            assert m["lock_time"] == 0.0, f"{name} locks a wheel on {road}"
-        bar = RAMP_LIMITED.get((vehicle, road), ETA_DESIGNED)
-        if m["efficiency"] < bar:  # the derived coil's cells: measured against the oracle
-            check_against_oracle(vehicle, name, road, res, bar)
-        if has_friction_peak(road):
-            assert m["stopping_distance"] < ref.metrics["stopping_distance"]
+        assert res.metrics["lock_time"] == 0.0, f"{name} on the fast actuator locks on {road}"
+        assert eta <= top + CEILING_TOL
+        if name in DESIGNED:
+            assert eta >= top - FEEDBACK_GAP, f"{name} on {road}: fast {eta:.4f}, ceiling {top:.4f}"
 
 
 @pytest.mark.parametrize("name", tuple(DESIGNED))
-@pytest.mark.parametrize("vehicle, road", tuple(RAMP_LIMITED))
-def test_designed_controllers_instant_demand(vehicle: str, road: str, name: str) -> None:
-    """Where the demand ramp caps the efficiency, the controllers reach 0.95 once the
-    driver's demand is instant (``ramp_time=0``): the shortfall is the ramp's, not theirs."""
+def test_designed_controllers_instant_demand(name: str) -> None:
+    """Quarter car, dry asphalt, instant demand (``ramp_time=0``): the shortfall from 0.95 is
+    the ramp's and the coil's. The fast actuator's ceiling passes 0.95 without the ramp and
+    falls below it with the ramp (the ramp alone caps it); the derived coil's ceiling stays
+    below 0.95 even without the ramp (0.905: the coil alone caps it). The controllers stay
+    under that ceiling, within FEEDBACK_GAP of it, and do not lock."""
+    vehicle, road = "quarter_car", "asphalt_dry"
+    top = ceiling(vehicle, road, ramp_time=0.0).efficiency
+    assert ceiling(vehicle, road, fast=True, ramp_time=0.0).efficiency >= ETA_DESIGNED
+    assert ceiling(vehicle, road, fast=True).efficiency < ETA_DESIGNED
+    assert top < ETA_DESIGNED
     (res,) = stops(vehicle, name, (road,), ramp_time=0.0)
-    report(res, road, "  (instant demand)")
+    report(res, road, f"  (instant demand) ceiling = {top:.4f}")
     check_invariants(res)
     check_current(res)
     assert res.metrics["lock_time"] == 0.0
-    assert res.metrics["efficiency"] >= ETA_DESIGNED
+    eta = res.metrics["efficiency"]
+    assert top - FEEDBACK_GAP <= eta <= top + CEILING_TOL, f"{eta:.4f} against {top:.4f}"
 
 
 def test_ramp_ceiling_on_dry_asphalt() -> None:
-    """The measurement behind ``RAMP_LIMITED``: with the default 0.2 s ramp even the
-    baseline that applies the full demand until the reference slip (bang-bang) and a
-    constant-current oracle (the equilibrium current of 0.9 x peak slip, the best fixed
-    command) stay below 0.95 on the quarter car on dry asphalt, and both pass 0.95
-    with an instant demand."""
+    """The ceiling against two stops that involve no feedback: a constant-current oracle (the
+    equilibrium current of 0.9 x peak slip, the best fixed command) with the ramp and with an
+    instant demand, and bang-bang (the full demand until the reference slip) on the quarter
+    car on dry asphalt. Each stays under its ceiling, and the ceiling orders as the physics:
+    the ramp costs (ramped < instant), the slow coil costs (derived < fast)."""
     from mrabs_ctrl.linear import linearize
 
     vehicle, road = "quarter_car", "asphalt_dry"
@@ -334,48 +385,16 @@ def test_ramp_ceiling_on_dry_asphalt() -> None:
     ramped = simulate_batch(d, oracle, [dict(road=road, speed=SPEED)])[0]
     instant = simulate_batch(d, oracle, [dict(road=road, speed=SPEED, ramp_time=0.0)])[0]
     (bang,) = stops(vehicle, "bang_bang", (road,))
-    for res, what in ((ramped, "oracle, ramp"), (instant, "oracle, instant"), (bang, "")):
-        report(res, road, f"  {what}")
-    assert ramped.metrics["efficiency"] < ETA_DESIGNED
-    assert bang.metrics["efficiency"] < ETA_DESIGNED
-    assert instant.metrics["efficiency"] > ETA_DESIGNED
-
-
-@pytest.mark.parametrize("vehicle, name", matrix_params(BASELINES, slow=("motorcycle",)))
-def test_baseline_matrix(vehicle: str, name: str) -> None:
-    """bang_bang / rule_based: efficiency >= 0.85 on the same roads, no lock, current
-    within [0, I_max], shorter than without ABS."""
-    roads = MATRIX[vehicle]
-    runs = stops(vehicle, name, roads)
-    base = stops(vehicle, "none", roads)
-    for road, res in zip(roads, runs, strict=True):
-        report(res, road)
-    for road, res, ref in zip(roads, runs, base, strict=True):
+    c_ramp, c_inst = ceiling(vehicle, road), ceiling(vehicle, road, ramp_time=0.0)
+    for res, what, c in ((ramped, "oracle, ramp", c_ramp), (instant, "oracle, instant", c_inst),
+                         (bang, "", c_ramp)):  # fmt: skip
+        report(res, road, f"  {what}  ceiling = {c.efficiency:.4f}")
         check_invariants(res)
-        check_current(res)
-        m = res.metrics
-        if m["efficiency"] < ETA_BASELINE:
-            check_against_oracle(vehicle, name, road, res, ETA_BASELINE)
-        if (vehicle, name, road) not in LOCKING:
-            assert m["lock_time"] == 0.0, f"{name} locks a wheel on {road}"
-        if has_friction_peak(road):
-            assert m["stopping_distance"] < ref.metrics["stopping_distance"]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize(
-    "vehicle, name, road",
-    [pytest.param(*k, marks=pytest.mark.xfail(strict=True, reason=f"locks {t} s (derived coil)"))
-     for k, t in LOCKING.items()],
-)  # fmt: skip
-def test_actuator_limited_locks(vehicle: str, name: str, road: str) -> None:
-    """The cells where the derived coil lets a wheel lock (LOCKING): no lock is the bar;
-    the fast oracle of the same torque does not lock there (the actuator's speed, not its
-    torque, is what is missing)."""
-    assert oracle_stop(vehicle, name, road).metrics["lock_time"] == 0.0
-    (res,) = stops(vehicle, name, (road,))
-    report(res, road)
-    assert res.metrics["lock_time"] == 0.0
+        assert res.metrics["efficiency"] <= c.efficiency + CEILING_TOL
+    assert c_ramp.efficiency < c_inst.efficiency
+    for ramp in (0.0, 0.2):
+        slow = ceiling(vehicle, road, ramp_time=ramp).efficiency
+        assert slow < ceiling(vehicle, road, fast=True, ramp_time=ramp).efficiency
 
 
 def test_no_abs_reference_locks_and_obeys_invariants() -> None:
@@ -441,6 +460,30 @@ def jump_stop(name: str, start: str, after: str) -> SimResult:
     return stops("quarter_car", name, (start,), road_changes=((15.0, after),), change_by="speed")[0]
 
 
+@functools.cache
+def torque_move_time(start: str, after: str) -> float:
+    """Fastest time [s] the quarter car's coil can move its field from the equilibrium
+    current of ``start`` to that of ``after`` (0.9 x each road's peak slip, 15 m/s): full
+    supply ``+V_s`` up or the bridge's ``-V_s`` down, from the python reference of the coil
+    (:func:`mrabs_ctrl.magnetic.response.voltage_step`, not the simulator's kernel)."""
+    from mrabs_ctrl.linear import linearize
+    from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics
+    from mrabs_ctrl.magnetic.response import voltage_step
+
+    d = design("quarter_car")
+    mr = d.brakes[0].mr
+    i_a, i_b = (
+        linearize(d, speed=15.0, slip=0.9 * get_road(r).peak_slip, road=r).operating_point.current
+        for r in (start, after)
+    )
+    coil, drv = coil_dynamics(mr), brake_driver(mr)
+    psi0 = float(np.interp(i_a, coil.tables.current, coil.tables.flux_linkage))
+    volt = drv.supply_voltage if i_b > i_a else -drv.supply_voltage
+    limits = (-drv.i_max if drv.bridge else 0.0, drv.i_max)
+    (t,) = voltage_step(coil, volt, psi0, (i_b,), limits=limits)
+    return t
+
+
 @pytest.mark.parametrize(
     "name, start, after",
     [pytest.param(n, a, b, id=f"{n}-{a}-to-{b}") for n in DESIGNED for a, b in JUMPS],
@@ -448,21 +491,36 @@ def jump_stop(name: str, start: str, after: str) -> SimResult:
 def test_mu_jump_designed(name: str, start: str, after: str) -> None:
     """Quarter car, road switches when the speed falls below 15 m/s (the slip reference
     follows the new road's peak): no wheel lock, and the slip is back within +-0.02 of its
-    reference within 0.3 s of the jump — from then on it stays in the band for 0.5 s."""
+    reference within ``SETTLE + t_move`` of the jump, from then on in the band for 0.5 s.
+
+    ``SETTLE`` (0.3 s) is the bar for an actuator that moves its torque at once. The derived
+    coil first has to move its field from the old road's equilibrium current to the new one,
+    which at full supply takes ``t_move`` (:func:`torque_move_time`: 0.03 s down from dry to
+    wet asphalt with the bridge's reverse voltage, 0.19 s up from wet to dry, where the
+    circuit saturates): no controller can settle before the torque has moved.
+    """
+    limit = SETTLE + torque_move_time(start, after)
     res = jump_stop(name, start, after)
     k = int(np.argmax(res.segment == 1))
     assert res.segment[k] == 1, "the road never changed"
     t_jump = res.t[k]
     e = np.abs(res.slip[:, 0] - res.slip_ref[:, 0])
-    span = (res.t >= t_jump) & (res.t <= t_jump + SETTLE + SETTLE_WINDOW) & res.abs_active
+    span = (res.t >= t_jump) & (res.t <= t_jump + limit + SETTLE_WINDOW) & res.abs_active
     out = np.nonzero(span & (e > SLIP_BAND))[0]
     settle = float(res.t[out[-1]] - t_jump) if out.size else 0.0  # last exit from the band
-    report(res, f"{start}->{after}", f"  jump at {t_jump:.3f} s, back in band {settle:.3f} s")
+    report(
+        res,
+        f"{start}->{after}",
+        f"  jump at {t_jump:.3f} s, back in band {settle:.3f} s (limit {limit:.3f} s)",
+    )
     check_invariants(res)
     check_current(res)
-    assert res.metrics["lock_time"] == 0.0
-    assert res.t[span][-1] >= t_jump + SETTLE + 0.9 * SETTLE_WINDOW, "ABS ended too soon"
-    assert settle <= SETTLE, f"slip error still {e[out[-1]]:.4f} at {settle:.3f} s after the jump"
+    assert res.metrics["lock_time"] == 0.0, f"locks {res.metrics['lock_time']:.3f} s"
+    assert res.t[span][-1] >= t_jump + limit + 0.9 * SETTLE_WINDOW, "ABS ended too soon"
+    assert settle <= limit, (
+        f"slip error still {e[out[-1]]:.4f} at {settle:.3f} s after the jump (limit "
+        f"{limit:.3f} s = SETTLE + the coil's {limit - SETTLE:.3f} s to move the torque)"
+    )
 
 
 @pytest.mark.parametrize(
@@ -486,9 +544,11 @@ def test_mu_jump_baselines(name: str, start: str, after: str) -> None:
     "vehicle", [pytest.param("motorcycle", marks=pytest.mark.slow), "quarter_car"]
 )
 def test_mr_vs_hydraulic_same_pid_design(vehicle: str) -> None:
-    """The same PID design on both brakes (default time constants: coil 20 ms; hydraulic
-    20 ms lag + 10 ms delay), wet asphalt: both stop, the report shows distance, slip RMS
-    and time to first slip peak for each, and neither beats the ideal stop."""
+    """The same PID design on both brakes (the derived coil; hydraulic 20 ms lag + 10 ms
+    delay), wet asphalt: both stop, the report shows distance, slip RMS and time to first
+    slip peak for each, neither beats the ideal stop, and the MR stop stays under its
+    actuator ceiling. The time to the first slip peak is NaN exactly when the slip never
+    overshoots (metrics: no fall of PEAK_DROP below a maximum), which the slow coil allows."""
     d = design(vehicle)
     pid = controller(vehicle, "pid", "asphalt_wet")
     cmp = compare_brakes(d, pid, road="asphalt_wet", speed=SPEED, workers=WORKERS)
@@ -496,9 +556,15 @@ def test_mr_vs_hydraulic_same_pid_design(vehicle: str) -> None:
     for run in cmp.runs:
         assert run.stopped
         check_invariants(run.result)
-        for key in ("stopping_distance", "slip_rms", "time_to_first_slip_peak"):
+        for key in ("stopping_distance", "slip_rms"):
             assert math.isfinite(getattr(run, key)), f"{run.brake}: {key} is not finite"
+        assert not math.isinf(run.time_to_first_slip_peak)
+        if math.isnan(run.time_to_first_slip_peak):
+            lam, ref = run.result.slip, run.result.slip_ref
+            drop = np.maximum.accumulate(lam, axis=0) - lam
+            assert not np.any((drop >= PEAK_DROP * ref) & (lam >= 0.5 * ref)), run.brake
         assert 0.0 < run.efficiency <= 1.0
+    assert cmp.mr.efficiency <= ceiling(vehicle, "asphalt_wet").efficiency + CEILING_TOL
     check_current(cmp.mr.result)
     text = cmp.to_text()
     assert "mr" in text and "hydraulic" in text and "slip RMS" in text and "t_peak" in text
