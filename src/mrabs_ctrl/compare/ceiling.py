@@ -13,8 +13,10 @@ with ``N_w(Y)`` the quasi-static loads of :mod:`mrabs_ctrl.vehicle` (the motorcy
 transfer from the ground force ``Y = sum F_w + F_res``), the vehicle's resistances and rear-lift
 cap as in the ideal, and ``T_w(t)`` the torque envelope (:func:`torque_envelope`): the field
 torque of the coil driven by the fastest command the driver allows, ``u(t) = demand i_max
-min(t / ramp_time, 1)`` (full supply while the current loop saturates), through the compiled
-core's own coil kernel and torque tables, plus the viscous torque at the initial wheel speed.
+min(t / ramp_time, 1)`` (the amplifier at full supply while its current loop saturates; at
+its current limit the field of a solid-steel core then builds through the eddy secondary alone,
+whatever the supply), through the compiled core's own coil kernel and torque tables, plus the
+viscous torque at the initial wheel speed.
 
 Why it is an upper bound (assumptions)
 --------------------------------------
@@ -27,7 +29,11 @@ Why it is an upper bound (assumptions)
   ``F_x <= mu* N`` and a non-decreasing envelope the largest impulse is that of the pointwise
   ``min`` above (``T_b`` includes the viscous ``c omega <= c omega_0``).
 - The resistances are evaluated at the ceiling's own speed, as in the ideal stop (a
-  second-order difference, the aero drag between two close speeds).
+  second-order difference, the aero drag between two close speeds). The motorcycle's friction
+  limits move with the load transfer; the ceiling takes the loads of its own ground force
+  (exact once both wheels are at the peak, where the sum is ``mu* m g``).
+- Nothing of a controller's policy enters: no slip reference below the peak, no release, no
+  hand-back to the driver at low speed. The ceiling says nothing about locking.
 
 With an instant demand and a fast coil whose torque at ``i_max`` exceeds the lock torque the
 envelope caps nothing and the ceiling is the ideal stop itself (efficiency 1).
@@ -69,14 +75,14 @@ __all__ = [
     "torque_envelope",
 ]
 
-COIL_STEP = 2e-5
-"""RK4 step of the envelope's coil transient [s] (a fifth of the simulator's plant step)."""
+COIL_STEP = 1e-4
+"""RK4 step of the envelope's coil transient [s]: the simulator's default plant step, which
+integrates the same coil kernel (and the scenario keeps it at most the fastest actuator lag)."""
 STOP_STEP = 1e-3
 """RK4 step of the point-mass stop [s]."""
 SETTLED = 1e-3
 """The envelope ends once the torque is within this fraction of its steady value [-]."""
-_MAX_ENVELOPE = 5.0  # longest coil transient followed [s]; the top torque holds beyond
-_LOAD_ITER = 60  # fixed-point iterations of the load balance (contraction mu* h/L < 1)
+_MAX_ENVELOPE = 5.0  # longest coil transient followed [s]; the steady torque holds beyond
 
 
 @dataclass(frozen=True)
