@@ -374,7 +374,11 @@ def test_designed_controllers_instant_demand(name: str) -> None:
     check_current(res)
     assert res.metrics["lock_time"] == 0.0
     eta = res.metrics["efficiency"]
-    assert top - FEEDBACK_GAP <= eta <= top + CEILING_TOL, f"{eta:.4f} against {top:.4f}"
+    assert eta <= top + CEILING_TOL, f"{name}: {eta:.4f} above the ceiling {top:.4f}"
+    assert eta >= top - FEEDBACK_GAP, (
+        f"{name}: {eta:.4f}, more than FEEDBACK_GAP = {FEEDBACK_GAP} below the instant-demand "
+        f"ceiling {top:.4f}"
+    )
 
 
 def test_ramp_ceiling_on_dry_asphalt() -> None:
