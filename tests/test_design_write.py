@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from mrabs_ctrl.design import Design, PowerLaw, design_to_dict, load_design, packaged_designs
+from mrabs_ctrl.design.params import CoilOverride
 from mrabs_ctrl.design.write import design_toml, save_design
 from mrabs_ctrl.errors import DesignError
 
@@ -84,7 +85,11 @@ def test_mutated_design_round_trips(tmp_path: Path) -> None:
         faces=10,
         # the other member of the yield-stress union
         yield_stress=PowerLaw(k=(0.1 + 0.2) * 1e3, beta=1 / 3 + 0.2, tau_max=5.0e4),
-        coil=dataclasses.replace(front.mr.coil, drive="voltage", v_max=48.0),
+        # every sub-table of the magnetic circuit, coil and driver, and the optional override
+        magnetic=dataclasses.replace(front.mr.magnetic, eddy="none", steel="1010_femm"),
+        coil=dataclasses.replace(front.mr.coil, turns=120, temperature=80.0 + 1 / 3),
+        driver=dataclasses.replace(front.mr.driver, kind="unipolar", supply_voltage=60.0),
+        override=CoilOverride(inductance=0.25 + 1e-13, alpha=None),
     )
     rear_hyd = dataclasses.replace(rear.hydraulic, torque_gain=1.234567890123e-5)
     mutated = dataclasses.replace(
@@ -102,6 +107,7 @@ def test_mutated_design_round_trips(tmp_path: Path) -> None:
     _same(back, mutated)
     assert back != load_design("motorcycle")
     assert isinstance(back.brakes[0].mr.yield_stress, PowerLaw)
+    assert back.brakes[0].mr.override == CoilOverride(inductance=0.25 + 1e-13, alpha=None)
 
 
 @pytest.mark.parametrize(
