@@ -2,12 +2,23 @@
 
 What must an MR brake have to match hydraulic ABS? :func:`actuator_sweep` sets one quantity
 of the MR brake (a named preset of :data:`SWEEP_QUANTITIES`: supply voltage, fluid gap,
-number of faces) to each value in turn, designs each controller for the modified design
-(``make_controller(name, modified, road=road)``), stops from ``speed`` on ``road`` with the MR
-brake, and reports each stop's efficiency (docs/model.md#metrics) with the brake's derived
-numbers (:data:`BRAKE_NUMBERS`: field torque at ``i_max``, off-state drag, ...). The same
-controllers designed for the unmodified design, driving the hydraulic brake, give the
-reference line (as in :func:`~mrabs_ctrl.compare.compare_brakes`).
+number of faces) to each value in turn, optionally with the steel's eddy model replaced
+(``eddy="none"``: laminated or slotted steel), designs each controller for the modified
+design (``make_controller(name, modified, road=road)``), stops from ``speed`` on ``road``
+with the MR brake, and reports each stop's efficiency (docs/model.md#metrics) with the
+brake's derived numbers (:data:`BRAKE_NUMBERS`: field torque at ``i_max``, off-state drag,
+coil lag, rise time). The same controllers designed for the unmodified design, driving the
+hydraulic brake, give the reference line: the numbers of
+:func:`~mrabs_ctrl.compare.compare_brakes`.
+
+A changed gap or face count re-winds the coil as the shipped designs are wound
+(docs/model.md#magnetic-circuit): the turns scale with ``N h`` so that the ideal-circuit
+field ``n_c i_max / (N h)`` stays the design's (the field torque then scales with ``N``), and
+the wire is the thickest that fits the new window (axial length = the pack's), rounded
+down to 10 um, with the design's enamel build. A value whose design the loader rejects
+(the supply below ``R_c i_max``, a winding that does not fit, ...) is a *rejected* point:
+NaN metrics and the DesignError's one line in ``rejected``; when every value is rejected,
+the first error is raised.
 """
 
 from __future__ import annotations
@@ -24,22 +35,69 @@ from ..brake import field_torque, viscous_torque
 from ..controllers import CONTROLLERS, Controller, make_controller
 from ..design.check import DRAG_SPEED, check_design
 from ..design.params import Design, MRBrake, Wheel
-from ..errors import InputError, MrabsError
+from ..errors import DesignError, InputError, MrabsError
+from ..magnetic.brake_model import (
+    brake_driver,
+    brake_winding,
+    coil_dynamics,
+    coil_model,
+    coil_time_constant,
+)
+from ..magnetic.response import rise_time
 from ..scenario import DEFAULT_SPEED, make_scenario
 from ..simulate import simulate_batch
 from ..tyre import get_road
 from ..vehicle.plant import lock_loads
 from ._common import finite_or_nan, fmt_na
 
-__all__ = ["BRAKE_NUMBERS", "SWEEP_QUANTITIES", "ActuatorSweep", "SweepQuantity", "actuator_sweep"]
+__all__ = [
+    "BRAKE_NUMBERS",
+    "EDDY_MODELS",
+    "SWEEP_QUANTITIES",
+    "ActuatorSweep",
+    "SweepQuantity",
+    "actuator_sweep",
+    "apply_quantity",
+    "rewound",
+    "with_eddy",
+]
 
 RUN_KEYS: tuple[str, ...] = ("efficiency", "stopping_distance", "lock_time", "slip_rms")
 """Metrics kept per stop (docs/model.md#metrics): [-], [m], [s], [-]."""
 
 
-def _i_max(mr: MRBrake) -> float:
-    """Amplifier current limit [A] (new schema: ``mr.driver.i_max``)."""
-    return mr.coil.i_max
+EDDY_MODELS: tuple[str, ...] = ("solid", "none")
+"""Eddy models of the steel (``mr.magnetic.eddy``): solid steel, or none (laminated/slotted)."""
+
+WIRE_STEP: float = 1e-5
+"""Bare-wire diameters of a re-wound coil are rounded down to this step [m] (10 um, as the
+shipped designs' wires)."""
+
+
+def rewound(mr: MRBrake, faces: int, gap: float) -> MRBrake:
+    """``mr`` with ``faces`` and ``gap`` and its coil re-wound to hold the field.
+
+    Turns ``n_c' = round(n_c N' h' / (N h))`` keep ``n_c i_max / (N h)`` (the field of the
+    circuit without steel reluctance or leakage, docs/model.md#magnetic-circuit); the wire
+    is the thickest that fits the new window, ``d_ins = sqrt(4 k_f d_w l_w / (pi n_c'))``
+    with ``l_w = N' h' + (N' - 1) t_d``, its bare diameter rounded down to
+    :data:`WIRE_STEP`, with the design's enamel build. The same rule sized the shipped
+    coils, so the design's own faces and gap give back ``mr`` unchanged. A non-positive
+    ``faces`` or ``gap`` is left for the loader to name (the coil is kept).
+    """
+    if faces == mr.faces and gap == mr.gap:
+        return mr
+    out = replace(mr, faces=faces, gap=gap)
+    if not (faces >= 1 and gap > 0.0):
+        return out
+    c = mr.coil
+    turns = max(1, round(c.turns * faces * gap / (mr.faces * mr.gap)))
+    w = brake_winding(replace(out, coil=replace(c, turns=turns)))
+    enamel = c.insulated_diameter - c.wire_diameter
+    d_fit = math.sqrt(4.0 * c.fill * w.window_depth * w.window_length / (math.pi * turns))
+    bare = round(math.floor((d_fit - enamel) / WIRE_STEP + 1e-9) * WIRE_STEP, 10)
+    coil = replace(c, turns=turns, wire_diameter=bare, insulated_diameter=round(bare + enamel, 10))
+    return replace(out, coil=coil)
 
 
 class SweepQuantity(NamedTuple):
@@ -51,24 +109,51 @@ class SweepQuantity(NamedTuple):
 
 
 SWEEP_QUANTITIES: dict[str, SweepQuantity] = {
-    # drive = "current" ignores v_max: sweep it on a voltage-driven design (new schema:
-    # replace(mr, driver=replace(mr.driver, supply_voltage=v))).
+    # the amplifier's supply V_s: below R_c i_max the loader rejects the design
     "supply_voltage": SweepQuantity(
-        "V", False, lambda mr, v: replace(mr, coil=replace(mr.coil, v_max=v))
+        "V", False, lambda mr, v: replace(mr, driver=replace(mr.driver, supply_voltage=v))
     ),
-    "gap": SweepQuantity("m", False, lambda mr, h: replace(mr, gap=h)),  # fluid gap h
-    "faces": SweepQuantity("-", True, lambda mr, n: replace(mr, faces=int(n))),  # N
+    "gap": SweepQuantity("m", False, lambda mr, h: rewound(mr, mr.faces, h)),  # fluid gap h
+    "faces": SweepQuantity("-", True, lambda mr, n: rewound(mr, int(n), mr.gap)),  # N
 }
 """The sweepable quantities: name -> :class:`SweepQuantity` (setter ``(MRBrake, value)``)."""
 
+
+def _rise_time(mr: MRBrake) -> float:
+    """10-90 % rise of the field current at full supply [s] (as ``mrabs info``)."""
+    return float(rise_time(coil_dynamics(mr), brake_driver(mr)))
+
+
 BRAKE_NUMBERS: dict[str, tuple[str, Callable[[MRBrake, Wheel], float]]] = {
-    "field_torque_max": ("N m", lambda mr, wh: float(field_torque(mr, _i_max(mr)))),
+    "field_torque_max": ("N m", lambda mr, wh: float(field_torque(mr, mr.driver.i_max))),
     "drag_torque_100kmh": ("N m", lambda mr, wh: float(viscous_torque(mr, DRAG_SPEED / wh.radius))),
-    # Hook for the derived coil (issue 9): "time_constant", "rise_time", "fall_time" [s] from
-    # mrabs_ctrl.magnetic once the design carries the magnetic circuit and the driver.
-    "time_constant": ("s", lambda mr, wh: mr.coil.time_constant),
+    "turns": ("-", lambda mr, wh: float(mr.coil.turns)),
+    "coil_resistance": ("Ohm", lambda mr, wh: coil_model(mr).resistance),
+    "time_constant": ("s", lambda mr, wh: coil_time_constant(mr)),  # small-signal loop lag
+    "rise_time": ("s", lambda mr, wh: _rise_time(mr)),
 }
-"""Derived numbers of one MR brake per swept value: name -> (unit, ``f(mr, wheel)``)."""
+"""Derived numbers of one MR brake per swept value: name -> (unit, ``f(mr, wheel)``)
+(docs/model.md#magnetic-circuit; ``time_constant``: the current loop's small-signal lag at
+``i_max / 2``, :func:`~mrabs_ctrl.magnetic.brake_model.coil_time_constant`)."""
+
+
+def with_eddy(design: Design, eddy: str, wheel: str | None = None) -> Design:
+    """``design`` with ``mr.magnetic.eddy = eddy`` on every MR brake (or on ``wheel``'s).
+
+    Raises :class:`InputError` (``eddy`` not in :data:`EDDY_MODELS`).
+    """
+    if eddy not in EDDY_MODELS:
+        raise InputError(f"eddy {eddy!r} is unknown: choose from {', '.join(EDDY_MODELS)}")
+    brakes = list(design.brakes)
+    for w in _chosen(design, wheel):
+        mr = brakes[w].mr
+        mr = replace(mr, magnetic=replace(mr.magnetic, eddy=eddy))
+        brakes[w] = replace(brakes[w], mr=mr)
+    return check_design(replace(design, brakes=tuple(brakes)))
+
+
+def _chosen(design: Design, wheel: str | None) -> Sequence[int]:
+    return range(design.vehicle.n_wheels) if wheel is None else [design.vehicle.wheel_index(wheel)]
 
 
 def apply_quantity(design: Design, quantity: str, value: float, wheel: str | None = None) -> Design:
@@ -78,11 +163,8 @@ def apply_quantity(design: Design, quantity: str, value: float, wheel: str | Non
     whole number) or :class:`DesignError` (the modified design fails ``check_design``).
     """
     q, x = _number(quantity, value)
-    chosen = (
-        range(design.vehicle.n_wheels) if wheel is None else [design.vehicle.wheel_index(wheel)]
-    )
     brakes = list(design.brakes)
-    for w in chosen:
+    for w in _chosen(design, wheel):
         brakes[w] = replace(brakes[w], mr=q.set(brakes[w].mr, x))
     return check_design(replace(design, brakes=tuple(brakes)))
 
@@ -107,22 +189,28 @@ class ActuatorSweep:
     ----------
     design, quantity, unit, road : str
         Design name, swept quantity, its unit, road of every stop.
+    eddy : str
+        Eddy model of the swept wheels' steel (:data:`EDDY_MODELS`; wheels that differ are
+        joined by ``","``).
     speed : float
         Initial speed [m/s].
     values : tuple of float
         The swept values [``unit``].
+    rejected : tuple of (str or None)
+        Per value: the one-line DesignError of its design (no stop run), or None.
     wheels, controllers : tuple of str
         Wheels whose MR brake was modified; controller names.
     mr, refused : mapping
         ``mr[controller][key]``, ``key`` in :data:`RUN_KEYS`, and ``refused[controller]``:
-        per swept value the stop's metric (NaN where the controller refused the design) and
-        the refusal message (or None).
+        per swept value the stop's metric (NaN where the design was rejected or the
+        controller refused it) and the controller's refusal message (or None).
     hydraulic, hydraulic_refused : mapping
         The same for the reference stop: each controller designed for the unmodified design
-        driving the hydraulic brake (one number per controller and key).
+        driving the hydraulic brake (one number per controller and key), as
+        :func:`~mrabs_ctrl.compare.compare_brakes` gives it.
     brake, brake_units : mapping
-        ``brake[wheel][name]``: per swept value the derived numbers of :data:`BRAKE_NUMBERS`;
-        ``brake_units[name]``: their units.
+        ``brake[wheel][name]``: per swept value the derived numbers of :data:`BRAKE_NUMBERS`
+        (NaN at a rejected value); ``brake_units[name]``: their units.
     lock_torque : mapping
         ``wheel -> R mu* Fz`` at the dry-asphalt peak and the largest braking load [N m].
     """
@@ -131,8 +219,10 @@ class ActuatorSweep:
     quantity: str
     unit: str
     road: str
+    eddy: str
     speed: float
     values: tuple[float, ...]
+    rejected: tuple[str | None, ...]
     wheels: tuple[str, ...]
     controllers: tuple[str, ...]
     mr: Mapping[str, Mapping[str, tuple[float, ...]]]
@@ -148,15 +238,17 @@ class ActuatorSweep:
         return {f.name: _plain(getattr(self, f.name)) for f in fields(self)}
 
     def to_text(self) -> str:
-        """A table: one row per value, efficiency and stopping distance per controller."""
+        """A table: one row per value, efficiency and stopping distance per controller,
+        field torque and rise time per wheel; the hydraulic reference; rejections."""
         head = [f"{self.quantity} [{self.unit}]"]
         for c in self.controllers:
             head += [f"{c} eff", f"{c} dist [m]"]
         head += [f"T_H,max {w} [N m]" for w in self.wheels]
+        head += [f"rise {w} [ms]" for w in self.wheels]
         widths = [max(12, len(h)) for h in head]
         lines = [
             f"actuator sweep: {self.design}, {self.quantity} on {', '.join(self.wheels)}, "
-            f"road {self.road}, {self.speed * 3.6:.0f} km/h",
+            f"eddy {self.eddy}, road {self.road}, {self.speed * 3.6:.0f} km/h",
             "  ".join(h.rjust(n) for h, n in zip(head, widths, strict=True)),
         ]
         for k, x in enumerate(self.values):
@@ -164,17 +256,24 @@ class ActuatorSweep:
             for c in self.controllers:
                 cells += [fmt_na(self.mr[c]["efficiency"][k], ".4f")]
                 cells += [fmt_na(self.mr[c]["stopping_distance"][k], ".2f")]
-            cells += [f"{self.brake[w]['field_torque_max'][k]:.0f}" for w in self.wheels]
+            cells += [fmt_na(self.brake[w]["field_torque_max"][k], ".0f") for w in self.wheels]
+            cells += [fmt_na(1e3 * self.brake[w]["rise_time"][k], ".0f") for w in self.wheels]
             lines.append("  ".join(s.rjust(n) for s, n in zip(cells, widths, strict=True)))
         for c, h in self.hydraulic.items():
             eff, dist = fmt_na(h["efficiency"], ".4f"), fmt_na(h["stopping_distance"], ".2f")
             lines.append(f"hydraulic reference, {c}: eff {eff}, dist {dist} m")
         locks = ", ".join(f"{w} {self.lock_torque[w]:.0f}" for w in self.wheels)
         lines.append(f"lock torque at the dry-asphalt peak [N m]: {locks}")
+        lines += [
+            f"rejected {x:.4g}: {m}" for x, m in zip(self.values, self.rejected, strict=True) if m
+        ]
         for c, msgs in self.refused.items():
             lines += [
                 f"{c} refused {x:.4g}: {m}" for x, m in zip(self.values, msgs, strict=True) if m
             ]
+        for c, m in self.hydraulic_refused.items():
+            if m:
+                lines.append(f"{c} refused the hydraulic reference: {m}")
         return "\n".join(lines)
 
 
@@ -196,10 +295,17 @@ def _plain(x: Any) -> Any:
 
 
 def _row(r: Any) -> tuple[dict[str, float], str | None]:
-    """A stop's metrics and None, or NaN metrics and the refusal message (``r`` a str)."""
+    """A stop's metrics and None, NaN metrics and the refusal message (``r`` a str), or NaN
+    metrics and None (``r`` None: the design was rejected)."""
+    if r is None:
+        return dict.fromkeys(RUN_KEYS, math.nan), None
     if isinstance(r, str):
         return dict.fromkeys(RUN_KEYS, math.nan), r
     return {k: finite_or_nan(r.metrics[k]) for k in RUN_KEYS}, None
+
+
+def _one_line(exc: Exception) -> str:
+    return " ".join(str(exc).split())
 
 
 def _designed(names: Sequence[str], design: Design, road: Any) -> list[Controller | str]:
@@ -209,8 +315,23 @@ def _designed(names: Sequence[str], design: Design, road: Any) -> list[Controlle
         try:
             out.append(make_controller(name, design, road=road))
         except MrabsError as exc:
-            out.append(" ".join(str(exc).split()))
+            out.append(_one_line(exc))
     return out
+
+
+def _modified(design: Design, quantity: str, x: float, wheel: str | None) -> Design | DesignError:
+    """The design at one swept value, or the DesignError that rejects it."""
+    try:
+        return apply_quantity(design, quantity, x, wheel)
+    except DesignError as exc:
+        return exc
+
+
+def _numbers(d: Design | DesignError, w: int) -> dict[str, float]:
+    if isinstance(d, DesignError):
+        return dict.fromkeys(BRAKE_NUMBERS, math.nan)
+    mr, wh = d.brakes[w].mr, d.vehicle.wheels[w]
+    return {key: float(f(mr, wh)) for key, (_u, f) in BRAKE_NUMBERS.items()}
 
 
 def actuator_sweep(
@@ -218,7 +339,8 @@ def actuator_sweep(
     quantity: str,
     values: Sequence[float],
     *,
-    controllers: Sequence[str] = ("pid", "bang_bang"),
+    eddy: str | None = None,
+    controllers: Sequence[str] = ("pid", "smc", "bang_bang"),
     road: str = "asphalt_wet",
     speed: float = DEFAULT_SPEED,
     wheel: str | None = None,
@@ -232,9 +354,12 @@ def actuator_sweep(
         The vehicle with both brake models per wheel.
     quantity : str
         A key of :data:`SWEEP_QUANTITIES` (``"supply_voltage"`` [V], ``"gap"`` [m],
-        ``"faces"`` [-]).
+        ``"faces"`` [-]; gap and faces re-wind the coil, :func:`rewound`).
     values : sequence of float
-        Values of ``quantity``, in its unit; each must give a valid design.
+        Values of ``quantity``, in its unit.
+    eddy : str, optional
+        Set the swept wheels' eddy model (:data:`EDDY_MODELS`: ``"solid"`` steel, ``"none"``
+        for laminated or slotted steel) before sweeping (default: the design's).
     controllers : sequence of str
         Registry names, each designed per value for the modified design.
     road : str
@@ -254,10 +379,13 @@ def actuator_sweep(
     Raises
     ------
     InputError
-        No values or controllers, an unknown or repeated controller, a value of the wrong kind.
+        No values or controllers, an unknown or repeated controller, a value of the wrong
+        kind, an unknown eddy model.
     DesignError
-        A value that makes an invalid design; an unknown wheel or road; a bad speed. (A
-        controller that refuses a design, e.g. its margins, gives NaN and a ``refused`` entry.)
+        Every value makes an invalid design (the first value's error; a single rejected
+        value among valid ones is recorded in ``rejected`` instead); an unknown wheel or
+        road; a bad speed. (A controller that refuses a design, e.g. its margins, gives NaN
+        and a ``refused`` entry.)
     """
     q = _number(quantity, 1.0)[0]
     vals = tuple(_number(quantity, v)[1] for v in values)
@@ -272,11 +400,18 @@ def actuator_sweep(
     rd = get_road(road, source="actuator_sweep")
     scen = dict(road=rd, speed=speed, brake="mr")
     make_scenario(design, **scen)  # every option checked before any design work
-    modified = [apply_quantity(design, quantity, x, wheel) for x in vals]
-    jobs = [(d, _designed(names, d, rd), "mr") for d in modified]
+    base = design if eddy is None else with_eddy(design, eddy, wheel)
+    modified = [_modified(base, quantity, x, wheel) for x in vals]
+    if all(isinstance(d, DesignError) for d in modified):
+        raise modified[0]  # type: ignore[misc]
+    jobs: list[tuple[Design, list[Controller | str], str] | None] = [
+        None if isinstance(d, DesignError) else (d, _designed(names, d, rd), "mr") for d in modified
+    ]
     jobs.append((design, _designed(names, design, rd), "hydraulic"))
 
-    def run(job: tuple[Design, list[Controller | str], str]) -> list[Any]:
+    def run(job: tuple[Design, list[Controller | str], str] | None) -> list[Any]:
+        if job is None:
+            return [None] * len(names)
         d, ctrls, brake = job
         ok = [c for c in ctrls if isinstance(c, Controller)]
         res = iter(simulate_batch(d, ok, [dict(scen, brake=brake)] * len(ok), workers=1))
@@ -288,13 +423,16 @@ def actuator_sweep(
     wheels = design.vehicle.wheel_names if wheel is None else (wheel,)
     idx = [design.vehicle.wheel_index(w) for w in wheels]
     locks = lock_torques(design)
+    numbers = {w: [_numbers(d, w) for d in modified] for w in idx}
     return ActuatorSweep(
         design=design.name,
         quantity=quantity,
         unit=q.unit,
         road=rd.name,
+        eddy=",".join(dict.fromkeys(base.brakes[w].mr.magnetic.eddy for w in idx)),
         speed=float(speed),
         values=vals,
+        rejected=tuple(_one_line(d) if isinstance(d, DesignError) else None for d in modified),
         wheels=tuple(wheels),
         controllers=names,
         mr={c: {k: tuple(r[0][k] for r in rs[:-1]) for k in RUN_KEYS} for c, rs in per.items()},
@@ -303,8 +441,7 @@ def actuator_sweep(
         hydraulic_refused={c: rs[-1][1] for c, rs in per.items()},
         brake={
             design.vehicle.wheel_names[w]: {
-                key: tuple(f(d.brakes[w].mr, d.vehicle.wheels[w]) for d in modified)
-                for key, (_u, f) in BRAKE_NUMBERS.items()
+                key: tuple(n[key] for n in numbers[w]) for key in BRAKE_NUMBERS
             }
             for w in idx
         },
