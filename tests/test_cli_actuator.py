@@ -44,7 +44,8 @@ def test_table_and_figure(tmp_path, capsys) -> None:
         ("gap", "-0.001", "brakes.wheel.mr.gap"),
         ("faces", "0", "brakes.wheel.mr.faces"),
         ("faces", "2.5", "whole number"),
-        ("supply_voltage", "5", "v_max"),  # below R_c i_max = 12 V
+        ("supply_voltage", "5", "brakes.wheel.mr.driver.supply_voltage"),  # < R_c i_max = 8.8 V
+        ("supply_voltage", "3,5", "below R_c i_max"),  # every value rejected: the first error
     ],
 )
 def test_bad_values_exit_2_with_one_line_and_no_figure(
@@ -57,6 +58,31 @@ def test_bad_values_exit_2_with_one_line_and_no_figure(
     assert len(err.splitlines()) == 1 and err.startswith("mrabs actuator-sweep: error:")
     assert words in err
     assert not fig.exists()
+
+
+def test_eddy_sweeps_match_the_library_and_a_rejected_value_is_reported(capsys) -> None:
+    args = ["--quantity", "supply_voltage", "--values", "5,48", "--eddy", "none", "--json"]
+    assert main([*BASE, *args]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ref = actuator_sweep(
+        load_design("quarter_car"),
+        "supply_voltage",
+        [5.0, 48.0],
+        eddy="none",
+        controllers=("bang_bang",),
+        speed=15.0,
+    )
+    assert out == {"sweeps": [to_jsonable(ref.to_dict())]}
+    assert "supply_voltage" in out["sweeps"][0]["rejected"][0]
+    assert out["sweeps"][0]["rejected"][1] is None
+
+
+def test_bad_eddy_exits_2_before_any_sweep(capsys) -> None:
+    args = ["--quantity", "gap", "--values", "0.001", "--eddy", "none,laminated"]
+    assert main([*BASE, *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "choose from solid, none" in err
+    assert capsys.readouterr().out == ""
 
 
 def test_unknown_quantity_is_a_usage_error(capsys) -> None:

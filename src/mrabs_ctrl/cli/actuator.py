@@ -1,9 +1,11 @@
 """``mrabs actuator-sweep``: braking efficiency against one MR-brake quantity.
 
 ``mrabs actuator-sweep [DESIGN] --quantity supply_voltage|gap|faces --values V1,V2,...
-[--controllers pid,bang_bang] [--road R] [--speed V] [--wheel W] [--json] [--plot F.png]``
-runs :func:`mrabs_ctrl.compare.actuator_sweep` and prints its table (or JSON), optionally
-saving :func:`mrabs_ctrl.plots.actuator.actuator_sweep_figure`.
+[--eddy solid,none] [--controllers pid,smc,bang_bang] [--road R] [--speed V] [--wheel W]
+[--json] [--plot F.png]`` runs :func:`mrabs_ctrl.compare.actuator_sweep` (once per
+``--eddy`` model) and prints its table (or JSON: the sweep's dict, or with ``--eddy``
+``{"sweeps": [...]}``), optionally saving
+:func:`mrabs_ctrl.plots.actuator.actuator_sweep_figure`.
 """
 
 from __future__ import annotations
@@ -35,16 +37,16 @@ def _values(text: str) -> list[float]:
     return out
 
 
-def _names(text: str) -> list[str]:
+def _names(text: str, option: str = "--controllers", example: str = "pid,bang_bang") -> list[str]:
     items = [t.strip() for t in text.split(",")]
     if any(not t for t in items):
-        raise InputError(f"--controllers {text!r}: give comma-separated names, e.g. pid,bang_bang")
+        raise InputError(f"{option} {text!r}: give comma-separated names, e.g. {example}")
     return items
 
 
 def register(sub: Any) -> None:
     """Add ``actuator-sweep`` to the ``mrabs`` sub-commands."""
-    from ..compare.actuator import SWEEP_QUANTITIES
+    from ..compare.actuator import EDDY_MODELS, SWEEP_QUANTITIES
 
     p = sub.add_parser(
         "actuator-sweep",
@@ -52,8 +54,11 @@ def register(sub: Any) -> None:
         description=(
             "Set one quantity of the MR brake (every wheel, or --wheel) to each of --values, "
             "design each controller for the modified design, stop with the MR brake and "
-            "report efficiency, stopping distance and the field torque at i_max; the same "
-            "controllers on the hydraulic brake give the reference. SI units."
+            "report efficiency, stopping distance, the field torque at i_max and the coil's "
+            "rise time; the same controllers on the hydraulic brake give the reference. "
+            "Gap and faces re-wind the coil at the design's field; a value the design "
+            "loader rejects (e.g. a supply below R_c i_max) is reported and skipped. "
+            "SI units."
         ),
     )
     add_design_argument(p)
@@ -62,7 +67,13 @@ def register(sub: Any) -> None:
         "--values", required=True, help="comma-separated values in SI units (V, m or faces)"
     )
     p.add_argument(
-        "--controllers", default="pid,bang_bang", help="comma-separated controller names"
+        "--eddy",
+        default=None,
+        help=f"comma-separated eddy models of the steel, one sweep each ({', '.join(EDDY_MODELS)}"
+        "; none = laminated/slotted steel; default: the design's)",
+    )
+    p.add_argument(
+        "--controllers", default="pid,smc,bang_bang", help="comma-separated controller names"
     )
     p.add_argument("--road", default="asphalt_wet", help="road preset (default: asphalt_wet)")
     p.add_argument("--speed", type=float, default=100 / 3.6, help="initial speed [m/s]")
@@ -74,28 +85,40 @@ def register(sub: Any) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from ..compare import actuator_sweep
+    from ..compare.actuator import with_eddy
 
     design = load_design_arg(args)
-    sweep = actuator_sweep(
-        design,
-        args.quantity,
-        _values(args.values),
-        controllers=_names(args.controllers),
-        road=args.road,
-        speed=args.speed,
-        wheel=args.wheel,
-    )
+    values, names = _values(args.values), _names(args.controllers)
+    eddies = [None] if args.eddy is None else _names(args.eddy, "--eddy", "solid,none")
+    for e in eddies:  # every --eddy checked before the first sweep runs
+        if e is not None:
+            with_eddy(design, e, args.wheel)
+    sweeps = [
+        actuator_sweep(
+            design,
+            args.quantity,
+            values,
+            eddy=e,
+            controllers=names,
+            road=args.road,
+            speed=args.speed,
+            wheel=args.wheel,
+        )
+        for e in eddies
+    ]
     if args.plot is not None:
         import matplotlib
 
         matplotlib.use("Agg")
         from ..plots.actuator import actuator_sweep_figure
 
-        save_figure(actuator_sweep_figure(sweep), args.plot)
+        save_figure(actuator_sweep_figure(sweeps), args.plot)
     if args.json:
-        dump_json(sweep.to_dict())
+        dump_json(
+            sweeps[0].to_dict() if args.eddy is None else {"sweeps": [s.to_dict() for s in sweeps]}
+        )
     else:
-        print(sweep.to_text())
+        print("\n\n".join(s.to_text() for s in sweeps))
         if args.plot is not None:
             print(f"figure written to {args.plot}")
     return 0
