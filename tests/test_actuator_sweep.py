@@ -229,7 +229,7 @@ def test_a_higher_supply_rises_no_slower(qc) -> None:
 def test_no_eddy_never_brakes_worse_on_the_same_controller(qc) -> None:
     """One bang-bang controller, designed once, on the solid-steel and the eddy-free brake at
     two supplies: the eddy-free brake never stops with a lower efficiency. This ordering is
-    measured, not a theorem: it held by 0.01-0.08 in every case tried (PID, SMC, bang-bang
+    measured, not a theorem: it held by 0.03-0.09 in every case tried (PID, SMC, bang-bang
     designed once; 12-200 V; both shipped designs; 15 and 27.8 m/s). The supply has no such
     ordering on a closed loop: a higher supply shortens the rise but can shift a limit
     cycle (bang-bang without eddy currents: 0.9138 at 24 V, 0.9107 at 48 V, here);
