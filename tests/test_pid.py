@@ -145,26 +145,45 @@ def _rise_time(t, y, y0, y1):
     return crossing(0.9) - crossing(0.1)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="at the searched crossover (146.9 rad/s) the sampled nonlinear loop rises in "
-    "40.5 ms (step 0.01), 12.7 ms (step 0.0005) against the linear 7.1 ms: open",
-)
-def test_step_rise_time_linear_vs_nonlinear(qc, rec, ctl):
-    t0, step = 0.6, 0.01
-    res = simulate(qc, ctl, ramp_time=0.0, slip_ref_step=(t0, step))
+def _slip_step(qc, rec, ctl, road: str, step: float):
+    """Nonlinear and linear 10-90 % rise of the slip after a reference step at 0.6 s, and the
+    largest current command in the 0.3 s window after it."""
+    t0 = 0.6
+    res = simulate(qc, ctl, road=road, ramp_time=0.0, slip_ref_step=(t0, step))
     k0 = int(np.argmax(res.t >= t0))
     lam0, ref0, v0 = res.slip[k0 - 1, 0], res.slip_ref[k0 - 1, 0], res.v[k0]
     window = (res.t >= t0) & (res.t <= t0 + 0.3)
     rise_nl = _rise_time(res.t[window] - t0, res.slip[window, 0], lam0, lam0 + step)
     # linear closed loop at the speed and slip of the step, same delay and schedule
-    closed = control.feedback(rec.loop(qc, 0, speed=v0, slip=ref0), 1)
+    closed = control.feedback(rec.loop(qc, 0, speed=v0, slip=ref0, road=road), 1)
     tl = np.linspace(0.0, 0.3, 3001)
     yl = step * np.squeeze(control.step_response(closed, tl).outputs)
     rise_lin = _rise_time(tl, yl, 0.0, step)
+    settled = res.slip[window, 0][-50:].mean()
+    return rise_nl, rise_lin, float(res.i_cmd[window, 0].max()), settled, lam0
+
+
+def test_step_rise_time_linear_vs_nonlinear(qc):
+    """The linear closed loop predicts the sampled nonlinear loop's slip step where the
+    command stays linear, and only there.
+
+    On wet asphalt the equilibrium current (about 10 A) leaves headroom below i_max = 20 A:
+    a 0.0005 step keeps the command below i_max, and the rise times agree within 20 %. A
+    0.01 step drives the command into i_max, and saturation can only slow the rise. (On dry
+    asphalt the brake has 5 % torque in hand at i_max, so even small steps saturate there.)
+    """
+    road = "asphalt_wet"
+    rec = pid.design_pid(qc, road=road)
+    ctl = pid.pid_from_design(qc, rec)
+    i_max = qc.brakes[0].mr.driver.i_max
+    rise_nl, rise_lin, u_max, settled, lam0 = _slip_step(qc, rec, ctl, road, 0.0005)
+    assert u_max < i_max  # the premise: no saturation
     assert abs(rise_nl - rise_lin) <= 0.2 * rise_lin
-    # and both settle on the new reference
-    assert res.slip[window, 0][-50:].mean() == pytest.approx(lam0 + step, abs=0.002)
+    assert settled == pytest.approx(lam0 + 0.0005, abs=1e-4)
+    rise_nl, rise_lin, u_max, settled, lam0 = _slip_step(qc, rec, ctl, road, 0.01)
+    assert u_max == pytest.approx(i_max)  # saturated
+    assert rise_nl > rise_lin
+    assert settled == pytest.approx(lam0 + 0.01, abs=0.002)
 
 
 # --- kernel through Controller.step ------------------------------------------------------------
