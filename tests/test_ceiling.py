@@ -20,10 +20,10 @@ from mrabs_ctrl.compare import (
     TorqueEnvelope,
     actuator_ceiling,
     ceiling_stop,
+    fast_actuator,
     torque_envelope,
 )
 from mrabs_ctrl.design import G, check_design
-from mrabs_ctrl.design.params import CoilOverride
 from mrabs_ctrl.tyre import get_road
 
 SPEED = 100.0 / 3.6  # [m/s]
@@ -38,17 +38,7 @@ def design(vehicle: str) -> Design:
 @functools.cache
 def fast_design(vehicle: str) -> Design:
     """Every coil replaced by a fast actuator of the same torque limit (tau < 1 ms)."""
-    d = design(vehicle)
-    brakes = []
-    for wb in d.brakes:
-        mr = dataclasses.replace(
-            wb.mr,
-            driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-            magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-            override=CoilOverride(inductance=2e-4, alpha=None),
-        )
-        brakes.append(dataclasses.replace(wb, mr=mr))
-    return check_design(dataclasses.replace(d, brakes=tuple(brakes)))
+    return fast_actuator(design(vehicle))
 
 
 @pytest.mark.parametrize("vehicle", ["quarter_car", "motorcycle"])

@@ -27,7 +27,6 @@ Reproduce the printed matrix (efficiency, ceiling, fast oracle, fast ceiling, lo
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from concurrent.futures import ThreadPoolExecutor
@@ -52,10 +51,10 @@ from mrabs_ctrl.compare import (
     TorqueEnvelope,
     ceiling_stop,
     compare_brakes,
+    fast_actuator,
     torque_envelope,
 )
-from mrabs_ctrl.design import G, check_design
-from mrabs_ctrl.design.params import CoilOverride
+from mrabs_ctrl.design import G
 from mrabs_ctrl.tyre import get_road
 from mrabs_ctrl.vehicle import rear_lift_deceleration
 
@@ -131,19 +130,8 @@ def _report_closure():
 
 @functools.cache
 def oracle_design(vehicle: str) -> Design:
-    """The vehicle with every MR coil replaced by a fast actuator of the same torque limit:
-    ``ideal_current`` driver, pinned inductance 2e-4 H (tau < 1 ms), no eddy secondary."""
-    d = design(vehicle)
-    brakes = []
-    for wb in d.brakes:
-        mr = dataclasses.replace(
-            wb.mr,
-            driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-            magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-            override=CoilOverride(inductance=2e-4, alpha=None),
-        )
-        brakes.append(dataclasses.replace(wb, mr=mr))
-    return check_design(dataclasses.replace(d, brakes=tuple(brakes)))
+    """Every coil replaced by a fast actuator of the same torque limit (tau < 1 ms)."""
+    return fast_actuator(design(vehicle))
 
 
 @functools.cache

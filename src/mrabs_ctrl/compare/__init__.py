@@ -20,6 +20,7 @@ from .ceiling import (
     TorqueEnvelope,
     actuator_ceiling,
     ceiling_stop,
+    fast_actuator,
     torque_envelope,
 )
 from .controllers import ControllerRow, ControllerTable, compare_controllers
@@ -37,5 +38,6 @@ __all__ = [
     "ceiling_stop",
     "compare_brakes",
     "compare_controllers",
+    "fast_actuator",
     "torque_envelope",
 ]

@@ -41,6 +41,7 @@ envelope caps nothing and the ceiling is the ideal stop itself (efficiency 1).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -48,7 +49,8 @@ import numpy as np
 
 from ..brake import BP_CVISC, actuator_state, field_torque_kernel, pack_brake
 from ..coil_drive import actuator_rate
-from ..design.params import Design
+from ..design.check import check_design
+from ..design.params import CoilOverride, Design
 from ..errors import InputError
 from ..metrics import IdealStop, ideal_stop
 from ..scenario import make_scenario
@@ -72,8 +74,35 @@ __all__ = [
     "TorqueEnvelope",
     "actuator_ceiling",
     "ceiling_stop",
+    "fast_actuator",
     "torque_envelope",
 ]
+
+FAST_INDUCTANCE = 2e-4
+"""Pinned inductance of :func:`fast_actuator`'s coils [H]: ``tau_e < 1 ms`` on the shipped
+coils (``R_c`` 0.4-0.8 Ohm)."""
+
+
+def fast_actuator(design: Design, inductance: float = FAST_INDUCTANCE) -> Design:
+    """The design with every MR coil replaced by a fast actuator of the same torque limit.
+
+    The oracle of the closed-loop validation: the ``ideal_current`` driver (a first-order
+    current lag), the inductance pinned to ``inductance`` [H] by ``[mr.override]`` and no
+    eddy secondary; the field, torque tables and ``i_max`` are the design's own. A
+    controller that misses a bar on the design but meets it here is limited by the coil's
+    speed, not by its torque.
+    """
+    brakes = []
+    for wb in design.brakes:
+        mr = dataclasses.replace(
+            wb.mr,
+            driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
+            magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
+            override=CoilOverride(inductance=inductance, alpha=None),
+        )
+        brakes.append(dataclasses.replace(wb, mr=mr))
+    return check_design(dataclasses.replace(design, brakes=tuple(brakes)))
+
 
 COIL_STEP = 1e-4
 """RK4 step of the envelope's coil transient [s]: the simulator's default plant step, which
