@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 
+import control
 import numpy as np
 import pytest
 
@@ -12,10 +14,16 @@ from _margins import check_margins
 from conftest import meas as _meas
 from mrabs_ctrl import make_controller, simulate
 from mrabs_ctrl.controllers import smc
-from mrabs_ctrl.controllers.smc.kernel import G_K
+from mrabs_ctrl.controllers.actuator import actuator_time
+from mrabs_ctrl.controllers.defaults import SAMPLE_TIME
+from mrabs_ctrl.controllers.smc.kernel import G_K, G_LAMI, G_WB
 from mrabs_ctrl.controllers.torque_map import current_for_torque, field_torque_at
 from mrabs_ctrl.design import G
-from mrabs_ctrl.tyre import get_road
+from mrabs_ctrl.linear import linearize
+from mrabs_ctrl.linear.wheel_plant import wheel_plant
+from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics, coil_time_constant
+from mrabs_ctrl.magnetic.response import voltage_step
+from mrabs_ctrl.tyre import burckhardt, get_road
 
 DT = 1e-3
 
@@ -33,44 +41,57 @@ def ctl(qc, rec):
 meas = functools.partial(_meas, ref=0.15)
 
 
-def _worst_reaching(qc, rec, gains, v):
-    """max of ``S dS/dt + eta |S|`` over the uncertainty box, outside the layer, at the
-    reference slip: <= 0 where the reaching condition ``S dS/dt <= -eta |S|`` holds.
+def _worst_reaching(qc, rec, gains, v, e_abs=None):
+    """max of ``sigma dsigma/dt + eta |sigma|`` over the uncertainty box, outside the layer, at
+    the reference slip, before the integral has moved (``I = 0``): <= 0 where the reaching
+    condition ``sigma dsigma/dt <= -eta |sigma|`` holds.
 
-    The box: mu in mu_hat (1 +- 0.3), Fz in Fz_hat (1 +- 0.3), errors |e| <= 0.5, S on
-    either side of the layer; the wheel written out from the quarter car's equations."""
+    The box: mu in mu_hat (1 +- 0.3), Fz in Fz_hat (1 +- 0.3), the error on either side just
+    outside the layer (``|sigma| = c |e| = 1.01 Phi``) and at ``|e| = 1``; the wheel written out
+    from the quarter car's equations, ``dsigma/dt = T_tyre - T - (J/R) d e``."""
     lam_r = 0.9 * get_road("asphalt_dry").peak_slip
     mu_hat = float(get_road("asphalt_dry").mu(lam_r))
     wheel = qc.vehicle.wheels[0]
     r, j, m = wheel.radius, wheel.effective_inertia, qc.vehicle.mass
     c = j * v / r
-    phi = rec.boundary_layer[0]
+    phi = gains[G_K] / gains[G_WB]
+    sizes = (1.01 * phi / c, 1.0) if e_abs is None else (e_abs,)
     worst = -np.inf
-    for f_mu, f_fz, e, side in itertools.product((0.7, 1.3), (0.7, 1.3), (-0.5, 0, 0.5), (-1, 1)):
-        big_s = 2.0 * phi * side
-        integ = big_s - c * e
-        t_cmd = smc.smc_torque(gains, lam_r - e, e, integ, v)
+    for f_mu, f_fz, e_size, side in itertools.product((0.7, 1.3), (0.7, 1.3), sizes, (-1, 1)):
+        e = side * e_size
+        assert c * abs(e) >= phi  # outside the layer
+        t_cmd = smc.smc_torque(gains, lam_r - e, e, 0.0, v)
         mu, fz = f_mu * mu_hat, f_fz * rec.wheel_load[0]
         d = mu * fz / m  # the quarter car's true deceleration
         t_tyre = r * fz * mu + (j / r) * (1.0 - lam_r) * d
-        s_dot = t_tyre - t_cmd + c * rec.lam_i[0] * e - (j / r) * d * e
-        worst = max(worst, big_s * s_dot + rec.eta * abs(big_s))
+        sigma, s_dot = c * e, t_tyre - t_cmd - (j / r) * d * e
+        worst = max(worst, sigma * s_dot + rec.eta * abs(sigma))
     return worst
 
 
 @pytest.mark.parametrize("v", [5.0, 27.0])
 def test_reaching_condition_holds_over_the_uncertainty_box(qc, ctl, rec, v):
-    # outside the layer, at the reference slip: S dS/dt <= -eta |S| for every corner
+    # outside the layer, at the reference slip: sigma dsigma/dt <= -eta |sigma| for every corner
     assert rec.wheel_load[0] == pytest.approx(qc.vehicle.mass * G, rel=1e-9)  # Fz = m g
     assert _worst_reaching(qc, rec, np.asarray(ctl.gains[0]), v) <= 0.0
 
 
 def test_switching_gain_is_no_larger_than_the_box_needs(qc, ctl, rec):
-    """The switching gain is the reaching condition's: 2 eta less and it fails on the box."""
+    """The switching gain is the reaching condition's. The bound takes no credit for the
+    law's ``c lam_i e`` term (it helps, ``-c^2 lam_i e^2``), so it is checked without it
+    (``lam_i = 0``); just outside the layer (``|e|`` small) the bound's allowance for the
+    ``(J/R) d e`` term, ``(1 + rho)(J/R) g mu_hat* (1 - |e|)``, is unused: 2 eta more than
+    that taken off ``K`` and the condition fails on the box."""
     g = np.array(ctl.gains[0])
     assert g[G_K] == rec.switching_gain[0]
-    g[G_K] -= 2.0 * rec.eta
-    assert max(_worst_reaching(qc, rec, g, v) for v in (5.0, 27.0)) > 0.0
+    g[G_LAMI] = 0.0
+    wheel = qc.vehicle.wheels[0]
+    allowance = (1.0 + rec.rho) * (wheel.effective_inertia / wheel.radius) * G
+    allowance *= get_road("asphalt_dry").peak_mu
+    g[G_K] -= 2.0 * rec.eta + allowance
+    v = 27.0
+    e_abs = 1.01 * (g[G_K] / g[G_WB]) * wheel.radius / (wheel.effective_inertia * v)
+    assert _worst_reaching(qc, rec, g, v, e_abs) > 0.0
 
 
 def test_in_layer_margins_are_the_margins_of_the_loop(qc, rec):
@@ -82,13 +103,92 @@ def test_in_layer_margins_are_the_margins_of_the_loop(qc, rec):
 
 
 def test_boundary_layer_limits_chatter(qc, rec):
+    """A layer 50x thinner than the designed one chatters: the total variation of the current
+    command [A] grows by more than 10x (the inner current loop, ``K_c`` ~ 30 on this coil,
+    amplifies every move of the torque command, so the designed layer's own TV is that of
+    a few apply/release swings of the coil, at most 5 x 2 I_max)."""
     wide = simulate(qc, smc.smc_from_design(qc, rec), ramp_time=0.0).metrics
-    thin_rec = smc.design_smc(qc, bandwidth=5000.0, integral=rec.lam_i[0])
+    thin_rec = smc.design_smc(qc, bandwidth=50.0 * rec.bandwidth[0], integral=rec.lam_i[0])
     thin = simulate(qc, smc.smc_from_design(qc, thin_rec), ramp_time=0.0).metrics
-    # total variation of the command [A]: the default layer ~7 A over the stop (the
-    # unavoidable apply and release), a layer 100x thinner chatters at the coil's rate
-    assert wide["current_tv"] < 10.0
-    assert thin["current_tv"] > 50.0 * wide["current_tv"]
+    i_max = qc.brakes[0].mr.driver.i_max
+    assert wide["current_tv"] < 5.0 * 2.0 * i_max
+    assert thin["current_tv"] > 10.0 * wide["current_tv"]
+
+
+# --- the actuator ------------------------------------------------------------------------------
+def test_current_gain_quickens_every_actuator_to_the_same_lag(qc, mc, rec):
+    """``K_c`` brings the slowest wheel's actuator to ``tau_q = QUICK_SAMPLES dt``; the sampled
+    inner loop's pole ``z = e^{-dt/tau} - (1 - e^{-dt/tau}) K_c`` stays real and inside the unit
+    circle for the coil's lag over its whole current range (10 % to 100 % of I_max), and an
+    actuator already faster than ``tau_q`` keeps the least gain."""
+    dt = SAMPLE_TIME
+    for d, r in ((qc, rec), (mc, smc.design_smc(mc, road="asphalt_wet"))):
+        taus = [actuator_time(d, w) for w in range(d.vehicle.n_wheels)]
+        assert max(taus) / (1.0 + r.current_gain) == pytest.approx(smc.QUICK_SAMPLES * dt)
+        for w, wb in enumerate(d.brakes):
+            for i in np.linspace(0.1, 1.0, 10) * wb.mr.driver.i_max:
+                p = math.exp(-dt / coil_time_constant(wb.mr, i))
+                z = p - (1.0 - p) * r.current_gain
+                assert 0.0 < z < 1.0, (d.name, w, i, z)
+            # the boundary layer sits at half the quickened corner (zeta = 1/sqrt 2)
+            assert r.bandwidth[w] == pytest.approx((1.0 + r.current_gain) / (2.0 * taus[w]))
+    assert smc.current_gain_for(0.1 * dt, dt) == smc.DEFAULT_CURRENT_GAIN
+
+
+def test_in_layer_poles_are_where_the_derivation_puts_them(qc, rec):
+    """Closed-loop poles of the in-layer law on the linear slip model (coil lag at the
+    operating current, the inner current loop, the Padé ZOH delay) against the derivation's
+    cubic ``tau_q s^3 + (1 + a tau_q) s^2 + (a + lam_i + w_b) s + w_b lam_i`` with ``a`` and
+    ``tau_q`` read off the same model: the integral pole within 2 %, the S-loop pair within
+    20 % (the half-sample delay the cubic leaves out), and its damping near 1/sqrt(2)."""
+    poles = control.poles(control.feedback(rec.loop(qc), 1))
+    assert np.all(poles.real < 0.0)
+    pl = wheel_plant(
+        qc, 0, speed=rec.speed, slip=rec.slip_ref[0], road=rec.road, delay=0.5 * SAMPLE_TIME
+    )
+    a_mat = np.asarray(pl.model.plant.A)
+    a, tau = -a_mat[0, 0], -1.0 / a_mat[1, 1]
+    tau_q = tau / (1.0 + rec.current_gain)
+    wb, li = rec.bandwidth[0], rec.lam_i[0]
+    cubic = np.roots([tau_q, 1.0 + a * tau_q, a + li + wb, wb * li])
+    slow = poles[np.argsort(np.abs(poles))][:3]  # the Padé poles are two decades faster
+    real_c, real_p = cubic[np.isreal(cubic)].real, slow[np.abs(slow.imag) < 1e-9].real
+    assert real_p == pytest.approx(real_c, rel=0.02)
+    pair_c, pair_p = cubic[cubic.imag > 0][0], slow[slow.imag > 0][0]
+    assert abs(pair_p) == pytest.approx(abs(pair_c), rel=0.2)
+    assert 0.5 < -pair_p.real / abs(pair_p) < 0.9
+
+
+def test_mu_jump_on_a_tuning_road_settles(qc):
+    """Quarter car from 60 km/h on a wet concrete (0.7 x concrete_dry) that turns dry at
+    10 m/s (a road of the tuning set, not of the validation): no lock, and the slip is back
+    within +-0.02 of its reference within 0.3 s plus the coil's full-supply time to move the
+    field to the new equilibrium (:func:`mrabs_ctrl.magnetic.response.voltage_step`), and
+    stays there for 0.3 s."""
+    dry = get_road("concrete_dry")
+    wet = burckhardt("concrete_wet", *(dry.params[:3] * np.array([0.7, 1.0, 0.7])))
+    ctl = smc.smc_controller(qc, road=wet)
+    res = simulate(qc, ctl, road=wet, speed=60 / 3.6, road_changes=((10.0, dry),),
+                   change_by="speed")  # fmt: skip
+    assert res.metrics["lock_time"] == 0.0
+    k = int(np.argmax(res.segment == 1))
+    assert res.segment[k] == 1
+    mr = qc.brakes[0].mr
+    i_a, i_b = (
+        linearize(qc, speed=10.0, slip=0.9 * r.peak_slip, road=r).operating_point.current
+        for r in (wet, dry)
+    )
+    coil, drv = coil_dynamics(mr), brake_driver(mr)
+    psi0 = float(np.interp(i_a, coil.tables.current, coil.tables.flux_linkage))
+    limits = (-drv.i_max if drv.bridge else 0.0, drv.i_max)
+    (t_move,) = voltage_step(coil, drv.supply_voltage, psi0, (i_b,), limits=limits)
+    limit = 0.3 + t_move
+    span = (res.t >= res.t[k]) & (res.t <= res.t[k] + limit + 0.3) & res.abs_active
+    assert res.t[span][-1] >= res.t[k] + limit + 0.25, "ABS ended too soon"
+    out = np.nonzero(span & (np.abs(res.slip[:, 0] - res.slip_ref[:, 0]) > 0.02))[0]
+    settle = res.t[out[-1]] - res.t[k] if out.size else 0.0
+    print(f"settle {settle:.3f} s, limit {limit:.3f} s (t_move {t_move:.3f} s)")
+    assert settle <= limit
 
 
 # --- kernel ------------------------------------------------------------------------------------
@@ -103,9 +203,10 @@ def test_bumpless_engagement(ctl):
 def test_inner_current_loop(ctl):
     bp_row = ctl.gains[0, smc.G_BP :]
     _, st = ctl.step(ctl.init(), meas(0.15, current=2.0, first=1.0))
-    u, st = ctl.step(st, meas(0.15, current=1.8))
+    u, st = ctl.step(st, meas(0.15, current=1.98))
     i_star = current_for_torque(bp_row, st[0, smc.S_TLAST])
-    assert u == pytest.approx(i_star + 1.0 * (i_star - 1.8), rel=1e-12)
+    k_c = ctl.info["current_gain"]
+    assert u == pytest.approx(min(max(i_star + k_c * (i_star - 1.98), 0.0), 6.0), rel=1e-12)
 
 
 def test_conditional_integration_against_the_demand(ctl):

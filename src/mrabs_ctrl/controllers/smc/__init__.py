@@ -13,16 +13,18 @@ Nominal model: the design road's ``mu_hat``, the wheel load ``Fz_hat`` of the de
 
 Surface and law
 ---------------
-With ``e = lam_ref - lam`` (``e > 0``: too little slip), the integral sliding variable, in
-torque units [N m s] so that its integral part holds a torque as the speed falls, is ::
+With ``e = lam_ref - lam`` (``e > 0``: too little slip) and ``c = J v / R`` [N m s], the
+sliding variable is ``sigma = c e`` [N m s] (the slip error in torque units, so that the
+gains and the layer are speed independent in torque) and the law is the equivalent control
+of the nominal model at the reference slip, an integral compensation and switching::
 
-    S = (J v / R) e + I,        dI/dt = (J / R) lam_i v e          (S = (J v/R) s,
-                                                                     s = e + lam_i int(v e)/v)
-    dS/dt = T_tyre(lam) - T + (J v / R) lam_i e - (J / R) d e
+    T_cmd = T_hat_tyre(lam_ref) + c lam_i e + w_b I + K sat(sigma / Phi),
+    dI/dt = c lam_i e,       i* = T_H^{-1}(T_cmd)                            [N m]
 
-and the law, the equivalent control of the nominal model at the reference slip plus switching::
-
-    T_cmd = T_hat_tyre(lam_ref) + (J v / R) lam_i e + K sat(S / Phi),   i* = T_H^{-1}(T_cmd)
+(``I`` [N m s]). Inside the layer (``|sigma| < Phi = K / w_b``) this is the integral
+sliding surface ``S = c e + I`` with ``T_cmd = T_hat_tyre + c lam_i e + w_b S``; the integral
+is kept out of the saturation so that it can take up a torque error larger than ``K`` (a
+mu-jump outside the uncertainty box below), which a saturated ``S`` could not.
 
 The equivalent control is evaluated at ``lam_ref``, not at the measured slip: a model
 feedback ``R Fz_hat mu_hat'(lam)`` on the measured slip would cancel the tyre's own stiffness
@@ -34,41 +36,66 @@ Switching gain and the reaching condition
 With ``|mu - mu_hat| <= delta mu_hat`` and ``|Fz - Fz_hat| <= delta Fz_hat`` (``delta`` =
 ``uncertainty``, default 0.3), ``|mu Fz - mu_hat Fz_hat| <= rho mu_hat Fz_hat``,
 ``rho = (1 + delta)^2 - 1`` (0.69 for 30 %), and likewise ``|d - d_hat| <= rho g mu_hat*``.
-At the reference slip, outside the boundary layer (``|S| >= Phi``, ``sat = sign``)::
+With ``dsigma/dt = T_tyre(lam) - T - (J/R) d e`` (``dv/dt = -d``), at the reference slip,
+outside the boundary layer (``|sigma| >= Phi``, ``sat = sign``) and before the integral has
+moved (``I = 0``)::
 
-    S dS/dt = S (T_tyre - T_hat_tyre - (J/R) d e) - K |S|
-            <= |S| (rho mu_hat* (R Fz_hat + (J/R) g) + (1 + rho)(J/R) g mu_hat* |e| - K)
-            <= -eta |S|
+    sigma dsigma/dt = sigma (T_tyre - T_hat_tyre - (J/R) d e) - c^2 lam_i e^2 - K |sigma|
+            <= |sigma| (rho mu_hat* (R Fz_hat + (J/R) g) + (1 + rho)(J/R) g mu_hat* |e| - K)
+            <= -eta |sigma|
 
-so the reaching condition ``S dS/dt <= -eta |S|`` holds with ``|e| <= 1`` for ::
+so the reaching condition ``sigma dsigma/dt <= -eta |sigma|`` holds with ``|e| <= 1`` for ::
 
     K = rho mu_hat* R Fz_hat + (1 + 2 rho) (J/R) g mu_hat* + eta       [N m]
 
-(``mu_hat*`` the nominal peak friction; ``eta`` [N m] default 50 N m). ``S`` reaches the
-layer within ``|S(0)| / eta``. Away from the reference the tyre adds
-``R Fz mu'(lam) (lam - lam_ref)``, which below the friction peak opposes the error: the
-tyre's own stability, left to the plant. The gain and the layer are speed independent in
-torque; in slip units ``k = K R / (J v)`` grows as ``1/v``, as the plant's gain does.
+(``mu_hat*`` the nominal peak friction; ``eta`` [N m] default 50 N m). A torque error
+``D`` beyond the box (a mu-jump) leaves ``|D - w_b I| > K - eta`` at first; ``I`` then moves
+at ``w_b c lam_i |e|`` against it until the condition holds again (integral compensation of
+the residual). Away from the reference the tyre adds ``R Fz mu'(lam) (lam - lam_ref)``,
+which below the friction peak opposes the error: the tyre's own stability, left to the plant.
+In slip units the gain ``K R / (J v)`` grows as ``1/v``, as the plant's gain does.
 
-Relative degree two and the boundary layer
-------------------------------------------
-The torque follows the command through the coil lag ``1 / (tau_e s + 1)``: from the command
-to ``S`` the relative degree is two, and an ideal sliding mode would chatter at the lag's
-frequency. Two measures: an inner current loop on the measured coil current (``M_CURRENT``),
-``i_cmd = i* + K_c (i* - i)``, which speeds the coil up to ``tau_e / (1 + K_c)`` (``K_c`` = 1),
-and a boundary layer ``Phi = K / w_b`` wide enough that the law inside it is linear,
-``dS/dt = -w_b S`` on the nominal model, with ``w_b = (1 + K_c) / (2 tau_e)`` (50 rad/s for the
-20 ms coils) slow against the quickened lag; ``lam_i = w_b / 3``. The lag is otherwise ignored
-in the law. Inside the layer the law is a PI on ``e`` (``K_P = (J v/R)(lam_i + w_b)``,
-``K_I = (J v/R) w_b lam_i``) whose margins on the linear slip model, with the current loop and
-the ZOH delay, are reported (``SMCDesign.margins``); the chatter of a simulated stop is
-``SimResult.metrics["current_tv"]``, the total variation of the command [A].
+The actuator: relative degree two, the inner loop and the layer
+---------------------------------------------------------------
+The torque follows the command through the actuator's lag ``1 / (tau s + 1)``
+(:func:`~mrabs_ctrl.controllers.actuator.actuator_time`: the MR coil on its driver with the
+solid steel's eddy secondary, 0.1-0.2 s for the shipped coils, or the hydraulic lag plus
+delay): from the command to ``sigma`` the relative degree is two, and an ideal sliding mode
+would chatter at the lag's frequency; a layer slow against the raw lag (``w_b < 1/tau``,
+5-10 rad/s) would leave the loop far slower than the wheel. The measured actuator state
+(``M_CURRENT``, the coil's field-equivalent current) closes an inner loop
+``i_cmd = i* + K_c (i* - i)`` that quickens the lag to ``tau_q = tau / (1 + K_c)``, with
+``K_c`` derived from the slowest wheel's ``tau`` so that ``tau_q = 5 dt``
+(:func:`~.design.current_gain_for`; ``K_c`` = 1 for an actuator already faster). The
+boundary layer ``Phi = K / w_b`` is wide enough that the law inside it is linear,
+``dS/dt = -w_b S`` on the nominal model without the lag. With the quickened lag the
+commanded ``-w_b S`` reaches ``dS/dt`` through ``1 / (tau_q s + 1)``, so
+``tau_q S'' + S' + w_b S = 0``, damping ``zeta = 1 / (2 sqrt(w_b tau_q))``; the design takes
+``zeta = 1/sqrt(2)``, i.e. ``w_b = 1 / (2 tau_q) = (1 + K_c) / (2 tau)``, half the quickened
+corner (100 rad/s at ``dt`` = 1 ms), and ``lam_i = w_b / 3``: the slip loop's poles are the
+roots of ``tau_q s^3 + (1 + a tau_q) s^2 + (a + lam_i + w_b) s + w_b lam_i`` (``a`` the
+open-loop slip pole's magnitude, ``R^2 Fz mu'(lam) / (J v)`` plus the speed terms), the
+pair of the ``S`` loop near ``-w_b (1 +- j)`` and the integral's near ``-lam_i``. Inside
+the layer the law is a PI on ``e`` (``K_P = (J v/R)(lam_i + w_b)``, ``K_I = (J v/R) w_b
+lam_i``) whose margins on the linear slip
+model, with the current loop and the ZOH delay, are reported (``SMCDesign.margins``); its
+slip-loop poles are those of ``1 + C(s) P_T(s)`` (tests/test_smc.py). The chatter of a
+simulated stop is ``SimResult.metrics["current_tv"]``, the total variation of the command [A].
 
-Discrete implementation (``dt = M_DT``): ``I`` integrates by backward Euler and freezes while
-the command is clipped to ``[0, demand]`` or the switching term saturates (``|S| > Phi``) in the
-direction the error pushes (conditional integration: no windup). The controller engages, as
+Discrete implementation (``dt = M_DT``): ``I`` integrates by backward Euler and freezes
+(conditional integration: no windup) while the actuator is at a limit in the direction the
+error pushes: the torque command clipped to ``[0, T_H(min(demand, I_max))]``, or the inner
+loop's current command clipped to ``[0, min(demand, I_max)]`` (the coil moving as fast as its
+supply allows; integrating the error of that wait only winds up). The controller engages, as
 the PID does, when the slip first reaches ``engage x lam_ref`` (the driver brakes until then),
 bumplessly: ``I`` is set so that the first command is the measured coil current.
+
+References
+----------
+.. [1] V. I. Utkin, J. Guldner, J. Shi, *Sliding Mode Control in Electro-Mechanical
+   Systems*, 2nd ed., CRC Press 2009, ch. 3 (integral sliding mode).
+.. [2] K. J. Astrom, B. Wittenmark, *Computer-Controlled Systems*, 3rd ed., Prentice Hall
+   1997, ch. 7 (choice of the sampling interval).
 
 Modules, each importing only those above it: :mod:`~.kernel` (gains and state layout, the
 torque law :func:`smc_torque`, the compiled kernel) <- :mod:`~.record` (:class:`SMCDesign`,
@@ -83,6 +110,8 @@ from .design import (
     DEFAULT_CURRENT_GAIN,
     DEFAULT_ETA,
     DEFAULT_UNCERTAINTY,
+    QUICK_SAMPLES,
+    current_gain_for,
     design_smc,
     smc_controller,
     switching_gain,
@@ -96,10 +125,12 @@ __all__ = [
     "DEFAULT_ETA",
     "DEFAULT_UNCERTAINTY",
     "G_BP",
+    "QUICK_SAMPLES",
     "S_I",
     "S_STARTED",
     "S_TLAST",
     "SMCDesign",
+    "current_gain_for",
     "design_smc",
     "smc_controller",
     "smc_from_design",

@@ -2,9 +2,10 @@
 
 The law, the surface, the switching gain and the reaching condition are derived in
 :mod:`mrabs_ctrl.controllers.smc`. :func:`design_smc` takes the nominal wheel loads from each
-wheel's linear model, ``w_b`` and ``lam_i`` from the coil, the switching gain from
-:func:`switching_gain`, and reports the margins of the in-layer linearisation on the linear
-model with the inner current loop.
+wheel's linear model, the inner current-loop gain ``K_c`` from the actuator's lag
+(:func:`current_gain_for`), ``w_b`` and ``lam_i`` from the quickened actuator, the switching
+gain from :func:`switching_gain`, and reports the margins of the in-layer linearisation on
+the linear model with the inner current loop.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from ...analysis.loops import margins as loop_margins
 from ...design.params import Design, G
 from ...errors import DesignError
 from ...linear.wheel_plant import wheel_plant
-from ...magnetic.brake_model import coil_time_constant
 from ...tyre import Road, get_road
+from ..actuator import actuator_time
 from ..defaults import (
     DEFAULT_ENGAGE,
     DEFAULT_SPEED,
@@ -33,6 +34,8 @@ __all__ = [
     "DEFAULT_CURRENT_GAIN",
     "DEFAULT_ETA",
     "DEFAULT_UNCERTAINTY",
+    "QUICK_SAMPLES",
+    "current_gain_for",
     "design_smc",
     "smc_controller",
     "switching_gain",
@@ -43,7 +46,45 @@ DEFAULT_UNCERTAINTY = 0.3
 DEFAULT_ETA = 50.0
 """Reaching-law margin ``eta`` [N m]: ``S dS/dt <= -eta |S|``."""
 DEFAULT_CURRENT_GAIN = 1.0
-"""Inner current-loop gain ``K_c`` [-]: the coil's lag becomes ``tau_e / (1 + K_c)``."""
+"""Least inner current-loop gain ``K_c`` [-]: the coil's lag becomes ``tau_e / (1 + K_c)``
+(the gain of an actuator already faster than :data:`QUICK_SAMPLES` samples)."""
+QUICK_SAMPLES = 5.0
+"""Quickened actuator lag ``tau_q`` in sample times [-]: ``tau_q = 5 dt``, so the fastest
+loop of the design, the current loop at ``1 / tau_q``, sits at ``omega dt = 0.2``, inside the
+sampled-data rule ``omega_c dt = 0.1 ... 0.6`` (Astrom & Wittenmark, *Computer-Controlled
+Systems*, 3rd ed., 1997, ch. 7, choice of the sampling interval). Chosen between 10 and 5
+on a tuning set (quarter car and motorcycle at 60 and 80 km/h on concrete_dry,
+cobblestone_dry, magic_formula_dry, matlab_abs_table; mu-jumps concrete_dry <->
+cobblestone_wet and concrete_dry <-> a 0.7 x concrete_dry road at 10 m/s): 5 settles the
+upward jumps 1.5-2x faster at the same efficiency."""
+
+
+def current_gain_for(tau: float, sample_time: float, least: float = DEFAULT_CURRENT_GAIN) -> float:
+    """Inner current-loop gain ``K_c = max(least, tau / tau_q - 1)`` [-] that quickens an
+    actuator of lag ``tau`` [s] to ``tau_q = QUICK_SAMPLES x sample_time`` [s].
+
+    The loop ``i_cmd = i* + K_c (i* - i)`` on ``tau di/dt = i_cmd - i`` has the lag
+    ``tau / (1 + K_c)``; sampled at ``dt`` its pole is ``z = 1 - (1 + K_c) dt / tau =
+    1 - dt / tau_q = 0.8``: real and inside the unit circle, and it stays real (no
+    ringing) while the true lag is above ``tau / 5`` -- the coil's lag falls by a factor
+    of about 2 from ``i_max / 2`` to ``i_max`` (its incremental inductance), so the loop is
+    robust to that spread. The gain never falls below ``least`` (an actuator already faster).
+
+    Parameters
+    ----------
+    tau : float
+        Actuator lag [s] (:func:`~mrabs_ctrl.controllers.actuator.actuator_time`).
+    sample_time : float
+        Control sample time ``dt`` [s].
+    least : float
+        Lower bound of the gain [-].
+
+    Returns
+    -------
+    float
+        ``K_c`` [-].
+    """
+    return max(float(least), tau / (QUICK_SAMPLES * sample_time) - 1.0)
 
 
 def switching_gain(
@@ -89,7 +130,7 @@ def design_smc(
     bandwidth: float | None = None,
     integral: float | None = None,
     engage: float = DEFAULT_ENGAGE,
-    current_gain: float = DEFAULT_CURRENT_GAIN,
+    current_gain: float | None = None,
     sample_time: float = SAMPLE_TIME,
     delay_order: int = DELAY_ORDER,
 ) -> SMCDesign:
@@ -109,13 +150,15 @@ def design_smc(
     eta : float
         Reaching margin [N m], > 0.
     bandwidth : float, optional
-        Boundary-layer bandwidth ``w_b`` [1/s] (default ``(1 + K_c) / (2 tau_e)`` per wheel).
+        Boundary-layer bandwidth ``w_b`` [1/s] (default ``(1 + K_c) / (2 tau)`` per wheel,
+        ``tau`` the wheel's actuator lag: half the quickened actuator's corner).
     integral : float, optional
         ``lam_i`` [1/s] (default ``w_b / 3``).
     engage : float
         Engagement threshold as a fraction of the slip reference [-], in [0, 1].
-    current_gain : float
-        Inner current-loop gain ``K_c`` [-], >= 0.
+    current_gain : float, optional
+        Inner current-loop gain ``K_c`` [-], >= 0 (default :func:`current_gain_for` the
+        slowest wheel's actuator lag, :func:`~mrabs_ctrl.controllers.actuator.actuator_time`).
     sample_time : float
         Sample time [s] (loop delay ``dt/2`` in the margins).
     delay_order : int
@@ -134,20 +177,24 @@ def design_smc(
         "uncertainty": (uncertainty, 0 <= uncertainty < 1),
         "eta": (eta, eta > 0),
         "engage": (engage, 0 <= engage <= 1),
-        "current_gain": (current_gain, current_gain >= 0),
         "sample_time": (sample_time, sample_time > 0),
     }
     if bandwidth is not None:
         checks["bandwidth"] = (bandwidth, bandwidth > 0)
+    if current_gain is not None:
+        checks["current_gain"] = (current_gain, current_gain >= 0)
     if integral is not None:
         checks["integral"] = (integral, integral > 0)
     for key, (val, ok) in checks.items():
         if not (isinstance(val, int | float) and math.isfinite(val) and ok):
             raise DesignError("smc", key, f"= {val!r} is out of range: see design_smc")
     n = design.vehicle.n_wheels
+    taus = [actuator_time(design, w) for w in range(n)]
+    if current_gain is None:
+        current_gain = current_gain_for(max(taus), sample_time)
     wb, li, fz, plants = [], [], [], []
     for w in range(n):
-        tau = coil_time_constant(design.brakes[w].mr) / (1.0 + current_gain)
+        tau = taus[w] / (1.0 + current_gain)
         b = 1.0 / (2.0 * tau) if bandwidth is None else float(bandwidth)
         wb.append(b)
         li.append(b / 3.0 if integral is None else float(integral))
@@ -219,7 +266,8 @@ def smc_controller(
     uncertainty : float
         ``delta`` on friction and wheel load [-] (default 0.3).
     boundary : float, optional
-        Boundary-layer bandwidth ``w_b`` [1/s] (``Phi = k / w_b``; default ``1/(2 tau_e)``).
+        Boundary-layer bandwidth ``w_b`` [1/s] (``Phi = K / w_b``; default
+        ``(1 + K_c) / (2 tau)``, half the quickened actuator's corner).
     **options
         Further keywords of :func:`design_smc`. (The registry also accepts
         ``design_file=PATH``: :func:`mrabs_ctrl.controllers.make_controller`.)

@@ -61,7 +61,7 @@ G_RP = N_HEAD  # nominal road parameters (N_ROADP slots)
 G_BP = G_RP + N_ROADP  # packed MR brake row (N_BP)
 N_GAINS = G_BP + N_BP
 # --- state row ---------------------------------------------------------------------------------
-S_I = 0  # integral part of S [N m s]
+S_I = 0  # integral state I [N m s] (its torque w_b I is the integral compensation)
 S_STARTED = 1  # 1.0 once engaged
 S_TLAST = 2  # last torque command [N m]
 N_STATE = 3
@@ -80,7 +80,7 @@ def smc_torque(gains: np.ndarray, lam: float, e: float, integ: float, v: float) 
     e : float
         Slip error ``lam_ref - lam`` [-].
     integ : float
-        Integral part ``I`` of the surface [N m s].
+        Integral state ``I`` [N m s] (``S = c e + I``).
     v : float
         Body-speed signal [m/s].
     """
@@ -93,10 +93,10 @@ def smc_torque(gains: np.ndarray, lam: float, e: float, integ: float, v: float) 
     mu = mu_kernel(int(gains[G_RMODEL]), gains[G_RP:G_BP], lam_r, vv)
     t_eq = rr * fz * mu + (jj / rr) * (1.0 - lam_r) * gains[G_G] * mu
     c = jj * vv / rr
-    big_s = c * e + integ
-    phi = gains[G_K] / gains[G_WB]
-    sat = min(max(big_s / phi, -1.0), 1.0)
-    return t_eq + c * gains[G_LAMI] * e + gains[G_K] * sat
+    wb = gains[G_WB]
+    phi = gains[G_K] / wb
+    sat = min(max(c * e / phi, -1.0), 1.0)
+    return t_eq + c * gains[G_LAMI] * e + wb * integ + gains[G_K] * sat
 
 
 @nb.cfunc(KERNEL_SIGNATURE, cache=True, error_model="numpy")
@@ -129,34 +129,22 @@ def smc_kernel(g, s, m):  # type: ignore[no-untyped-def]
             return demand  # not engaged yet: the driver brakes
         # bumpless: choose I so that T_cmd equals the torque of the measured current
         t0 = torque_kernel(bp, min(max(meas[M_CURRENT], 0.0), upper))
-        c = gains[G_J] * max(v, gains[G_VFLOOR]) / gains[G_R]
-        base = smc_torque(gains, lam, e, -c * e, v)  # S = 0
-        phi = gains[G_K] / gains[G_WB]
-        s0 = min(max((t0 - base) / gains[G_WB], -phi), phi)  # in the layer dT/dS = w_b
-        st[S_I] = s0 - c * e
+        st[S_I] = (t0 - smc_torque(gains, lam, e, 0.0, v)) / gains[G_WB]
         st[S_STARTED] = 1.0
         engaging = 1.0
     else:
         engaging = 0.0
     vv = max(v, gains[G_VFLOOR])
-    c = gains[G_J] * vv / gains[G_R]
     i_new = st[S_I] + (1.0 - engaging) * (gains[G_J] / gains[G_R]) * gains[G_LAMI] * vv * e * dt
     t_raw = smc_torque(gains, lam, e, i_new, v)
-    big_s = c * e + i_new
-    phi = gains[G_K] / gains[G_WB]
-    # conditional integration: I freezes while the command is clipped, or the switching term
-    # saturated (|S| > Phi), in the direction the error pushes -- no windup
-    if (
-        (t_raw > t_up and e > 0.0)
-        or (t_raw < 0.0 and e < 0.0)
-        or (big_s > phi and e > 0.0)
-        or (big_s < -phi and e < 0.0)
-    ):
-        i_new = st[S_I]
-        t_raw = smc_torque(gains, lam, e, i_new, v)
     t_sat = min(max(t_raw, 0.0), t_up)
-    st[S_I] = i_new
-    st[S_TLAST] = t_sat
     i_star = inverse_torque_kernel(bp, t_sat)
     i_cmd = i_star + gains[G_KC] * (i_star - meas[M_CURRENT])
+    # conditional integration (no windup): I holds while the torque command is clipped to
+    # [0, T_H(demand)] or the current command to [0, min(demand, I_max)] in the direction
+    # the error pushes -- the actuator is at its limit and more integral only winds up
+    if (e > 0.0 and (t_raw > t_up or i_cmd > upper)) or (e < 0.0 and (t_raw < 0.0 or i_cmd < 0.0)):
+        i_new = st[S_I]
+    st[S_I] = i_new
+    st[S_TLAST] = t_sat
     return min(max(i_cmd, 0.0), upper)

@@ -66,7 +66,7 @@ class SMCDesign(DesignRecord):
     eta : float
         Reaching margin [N m].
     lam_i : tuple of float
-        Integral weight of the surface [1/s].
+        Integral weight of the surface [1/s] (``dI/dt = (J v / R) lam_i e``).
     bandwidth : tuple of float
         Boundary-layer bandwidth ``w_b`` [1/s].
     wheel_load : tuple of float
@@ -78,7 +78,8 @@ class SMCDesign(DesignRecord):
     engage : float
         Engagement threshold (fraction of ``lam_ref``) [-].
     current_gain : float
-        Inner current-loop gain ``K_c`` [-].
+        Inner current-loop gain ``K_c`` [-] (derived from the actuator's lag:
+        :func:`~mrabs_ctrl.controllers.smc.design.current_gain_for`).
     margins : tuple of Margins
         Of the in-layer linearisation ``C_smc(s) P_T(s)`` at the design point.
     """
