@@ -50,6 +50,7 @@ milliseconds after the first time.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import control
@@ -59,6 +60,7 @@ from ...analysis.loops import margins as loop_margins
 from ...design.params import Design
 from ...errors import DesignError
 from ...linear.wheel_plant import wheel_plant
+from ...magnetic.brake_model import coil_model
 from ...tyre import Road, get_road
 from ..defaults import DELAY_ORDER, SAMPLE_TIME
 from ..pid.design import design_pid, search_crossover
@@ -76,6 +78,8 @@ __all__ = [
     "PM_FLOOR",
     "design_fuzzy",
     "fuzzy_slip_controller",
+    "lead_time",
+    "slew_bandwidth",
     "surface_slopes",
 ]
 
@@ -89,6 +93,41 @@ PM_FLOOR = 45.0
 spec: the fuzzy law's gains come from the same linear model)."""
 GM_FLOOR_DB = 6.0
 """Gain margin the small-signal PI loop must reach at the design point [dB]."""
+
+
+def lead_time(plant: Any) -> float:
+    """The actuator lag ``T_a`` [s] the fuzzy command leads by, from the linear model.
+
+    The lag of the coil on its driver at the operating point of ``plant`` (a
+    :class:`~mrabs_ctrl.linear.wheel_plant.WheelPlant`): ``L_inc(i_0) / (R_c + K)`` plus the
+    solid steel's eddy secondary (docs/model.md#magnetic-circuit), the pole ``-1 / T_a`` of
+    the model's actuator state (docs/model.md#linearised-wheel-slip-dynamics). The
+    incremental inductance, and with it ``T_a``, falls as the circuit saturates, so it is taken
+    at the design point's equilibrium current, not at ``i_max / 2``.
+    """
+    return float(plant.model.time_constant)
+
+
+def slew_bandwidth(design: Design, wheel: int, plant: Any) -> float:
+    """The fastest crossover the coil can follow at full supply [rad/s].
+
+    The lead ``(1 + T_a s)`` cancels the coil's lag only while the driver's voltage does not
+    saturate. At full supply ``V_s`` the field-equivalent current moves at most at
+    ``r = (V_s - R_c i_0) / L_inc(i_0)`` [A/s] from the equilibrium current ``i_0``
+    (``d psi/dt = V - R_c i``, ``d psi = L_inc d i_s``; the eddy secondary only adds current
+    drawn, docs/model.md#magnetic-circuit). A swing of the field by ``i_0`` (the brake
+    torque from 0 to twice its equilibrium, a dry <-> wet change of friction) at frequency
+    ``w`` needs ``w i_0 <= r``, so the crossover is capped at ``w_a = r / i_0``. An
+    ``ideal_current`` driver has no supply limit: ``inf``.
+    """
+    mr = design.brakes[wheel].mr
+    drv = mr.driver
+    if drv.kind == "ideal_current":
+        return math.inf
+    m = coil_model(mr)
+    i0 = max(float(plant.current), 1e-3 * drv.i_max)
+    rate = (drv.supply_voltage - m.resistance * i0) / m.incremental_inductance(i0)
+    return max(rate, 0.0) / i0
 
 
 def surface_slopes(surface: FuzzySurface) -> tuple[float, float]:
@@ -173,20 +212,26 @@ def design_fuzzy(
     ]  # fmt: skip
     s = control.tf("s")
 
+    leads = [lead_time(p) for p in plants]
+    led = [(1.0 + leads[w] * s) * plants[w].tf for w in range(n)]  # (1 + T_a s) P(s)
+
     def pi_gains(w: int, wc: float, alpha: float) -> tuple[float, float]:
-        mag = abs(complex(np.squeeze(plants[w].tf(1j * wc))))
+        mag = abs(complex(np.squeeze(led[w](1j * wc))))
         k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * alpha)))
         return k_p, k_p * wc / alpha
 
     def pi_margins(w: int, wc: float, alpha: float) -> Any:
         k_p, k_i = pi_gains(w, wc, alpha)
-        return loop_margins((k_p + k_i / s) * plants[w].tf)
+        return loop_margins((k_p + k_i / s) * led[w])
 
     def wheel_crossover(w: int) -> tuple[float, float]:
         """(w_c, alpha_f) of wheel ``w``: the first ratio with a feasible crossover."""
+        top = min(SEARCH_RANGE[1], slew_bandwidth(design, w, plants[w]))
         for alpha in INTEGRAL_RATIOS:
             wc, _ = search_crossover(
-                lambda _w: True, lambda x, a=alpha: pi_margins(w, x, a).meets(PM_FLOOR, GM_FLOOR_DB)
+                lambda _w: True,
+                lambda x, a=alpha: pi_margins(w, x, a).meets(PM_FLOOR, GM_FLOOR_DB),
+                hi=top,
             )
             if wc is not None:
                 return wc, alpha
@@ -226,7 +271,7 @@ def design_fuzzy(
         for key, val in zip(
             out,
             (wc, alpha, ke, kde, ku, k_p, k_i, pl.brake_gain,
-             loop_margins((k_p + k_i / s) * pl.tf)),
+             loop_margins((k_p + k_i / s) * led[w])),
             strict=True,
         ):  # fmt: skip
             out[key].append(val)
@@ -244,6 +289,7 @@ def design_fuzzy(
         k_p=tuple(out["kp"]),
         k_i=tuple(out["ki"]),
         brake_gain=tuple(out["kb"]),
+        lead_time=tuple(leads),
         slopes=(s_e, s_de),
         rule_table=table,
         n_grid=int(n_grid),

@@ -31,13 +31,13 @@ from .surface import FuzzySurface, surface_lookup
 
 __all__ = ["N_HEADER", "fuzzy_controller", "fuzzy_kernel"]
 
-N_HEADER = 11
+N_HEADER = 12
 """Length of the gains-row header
-``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage]``."""
+``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, T_a]``."""
 
 # state layout of one wheel row
 _S_EPREV = 0  # slip error at the previous sample [-]
-_S_IPREV = 1  # command at the previous sample [A]
+_S_IPREV = 1  # the integrated (lag-free) current i_d at the previous sample [A]
 _S_STARTED = 2  # 1.0 once engaged (bumpless), else 0.0
 _N_STATE = 3
 
@@ -46,7 +46,8 @@ _N_STATE = 3
 def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
     """Incremental fuzzy slip control, one wheel, one control sample (numba cfunc).
 
-    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage,
+    ``i_d = clip(i_d + Ku F dt, 0, demand)``, command ``clip(i_d + T_a Ku F, 0, demand)``.
+    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, T_a,
     values (n_e*n_de)...]``;
     ``s`` row: ``[e_prev, i_prev, started]``; ``m``: measurement vector (``M_*``).
     Returns the coil-current command [A] in ``[0, demand]``.
@@ -88,15 +89,14 @@ def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
     de = (e - st[_S_EPREV]) / dt if dt > 0.0 else 0.0
     u = surface_lookup(values, hdr[5], hdr[6], hdr[7], hdr[8], hdr[0] * e, hdr[1] * de)
     i_prev = st[_S_IPREV]
-    if u == u and dt > 0.0:
-        i_new = i_prev + ku * u * dt
-    else:  # NaN slip: hold the command, do not corrupt the state
-        i_new = i_prev
-    i_new = min(max(i_new, 0.0), upper)
-    if e == e:
-        st[_S_EPREV] = e
+    if not (u == u and dt > 0.0):  # NaN slip: hold the lag-free current, keep the state
+        return min(max(i_prev, 0.0), upper)
+    # the integrated current i_d stays in the actuator range (anti-windup); the lead
+    # T_a di_d/dt = T_a Ku F on top of it, bounded by T_a Ku, cancels the actuator lag
+    i_new = min(max(i_prev + ku * u * dt, 0.0), upper)
+    st[_S_EPREV] = e
     st[_S_IPREV] = i_new
-    return i_new
+    return min(max(i_new + hdr[11] * ku * u, 0.0), upper)
 
 
 def _per_wheel(name: str, value: float | Sequence[float], n_wheels: int) -> np.ndarray:
@@ -120,6 +120,7 @@ def fuzzy_controller(
     *,
     v_ref: float = 0.0,
     engage: float = 0.0,
+    lead: float | Sequence[float] = 0.0,
 ) -> Controller:
     """Fuzzy slip controller: scaling gains around a compiled Mamdani surface.
 
@@ -132,8 +133,12 @@ def fuzzy_controller(
     - ``ku`` [A/s]: the command rate, ``di/dt = ku * F(e_norm, de_norm)``; ``ku`` is the
       fastest the command may ramp.
 
-    The command is ``i[k] = clip(i[k-1] + ku * F * dt, 0, demand)`` (incremental, integral
-    action, anti-windup by clipping the stored command). On the first active sample
+    The fuzzy surface sets the rate of a lag-free current ``i_d``,
+    ``i_d[k] = clip(i_d[k-1] + ku * F * dt, 0, demand)`` (incremental, integral action,
+    anti-windup by clipping the stored current), and the command leads it by the actuator's
+    lag ``T_a``: ``i[k] = clip(i_d[k] + T_a * ku * F, 0, demand)``, i.e.
+    ``i = (1 + T_a s) i_d`` for small signals, which cancels an actuator ``1 / (T_a s + 1)``
+    (``lead = 0``: ``i = i_d``). On the first active sample
     (``M_FIRST``) it starts from the measured coil current (bumpless) with zero error rate;
     while ABS is inactive it returns the driver's demand.
 
@@ -149,6 +154,8 @@ def fuzzy_controller(
         Reference speed of the ``Ku`` schedule ``Ku v / v_ref`` [m/s]; 0 (default): none.
     engage : float
         Engage once the slip reaches ``engage x slip_ref`` [-] (default 0: at once).
+    lead : float or sequence of float, length n_wheels
+        ``T_a``, the actuator lag the command leads by [s] (>= 0; default 0: no lead).
 
     Returns
     -------
@@ -169,6 +176,9 @@ def fuzzy_controller(
     for name, val in (("v_ref", v_ref), ("engage", engage)):
         if not (isinstance(val, int | float) and np.isfinite(val) and val >= 0):
             raise InputError(f"{name} must be finite and >= 0, got {val!r}")
+    lead_w = np.broadcast_to(np.atleast_1d(np.asarray(lead, dtype=np.float64)), (n_wheels,))
+    if not (np.all(np.isfinite(lead_w)) and np.all(lead_w >= 0.0)):
+        raise InputError(f"lead must be finite and >= 0, got {lead!r}")
     n_e, n_de = surface.shape
     header = np.column_stack(
         [
@@ -183,6 +193,7 @@ def fuzzy_controller(
             np.full(n_wheels, surface.de_grid[-1]),
             np.full(n_wheels, float(v_ref)),
             np.full(n_wheels, float(engage)),
+            lead_w,
         ]
     )
     gains = np.hstack([header, np.tile(surface.values.ravel(), (n_wheels, 1))])
@@ -194,7 +205,9 @@ def fuzzy_controller(
         "rule_table": rule_table_to_rows(surface.rule_table),
         "v_ref": float(v_ref),  # [m/s], 0: no schedule
         "engage": float(engage),
-        "law": "incremental: i += ku * F(ke*e, kde*de) * dt, clipped to [0, demand]",
+        "lead": lead_w.tolist(),  # [s]
+        "law": "incremental: i_d += ku * F(ke*e, kde*de) * dt, i = i_d + lead * ku * F, "
+        "both clipped to [0, demand]",
     }
     return Controller(
         name="fuzzy",

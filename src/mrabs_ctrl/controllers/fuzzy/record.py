@@ -62,6 +62,10 @@ class FuzzyDesign(DesignRecord):
         Small-signal PI gains [A], [A/s] per unit slip.
     brake_gain : tuple of float
         ``dT_H/di`` at the design point [N m/A].
+    lead_time : tuple of float
+        ``T_a`` per wheel: the actuator lag at the design point, by which the command leads
+        the fuzzy law's integrated current [s]
+        (:func:`~mrabs_ctrl.controllers.fuzzy.design.lead_time`).
     slopes : (float, float)
         ``(s_e, s_de)`` of the surface at the origin [-].
     rule_table : tuple of tuple of int
@@ -97,6 +101,7 @@ class FuzzyDesign(DesignRecord):
         "k_p": Key("small-signal proportional [A per unit slip]", bounds="> 0"),
         "k_i": Key("small-signal integral [A/s per unit slip]", bounds="> 0"),
         "brake_gain": Key("dT_H/di at the design point [N m/A]", bounds="> 0"),
+        "lead_time": Key("actuator lag the command leads by [s]", bounds=">= 0"),
     }
     REPORTS: ClassVar = {"margins": replace(MARGIN_REPORT, required=False)}
 
@@ -113,6 +118,7 @@ class FuzzyDesign(DesignRecord):
     k_p: tuple[float, ...]
     k_i: tuple[float, ...]
     brake_gain: tuple[float, ...]
+    lead_time: tuple[float, ...]
     slopes: tuple[float, float]
     rule_table: tuple[tuple[int, ...], ...] = RULE_TABLE
     n_grid: int = DEFAULT_N_GRID
@@ -127,7 +133,7 @@ class FuzzyDesign(DesignRecord):
         sample_time: float = SAMPLE_TIME,
         delay_order: int = DELAY_ORDER,
     ) -> Any:
-        """Small-signal loop ``(K_P + K_I / s) P(s)`` at the design point."""
+        """Small-signal loop ``(K_P + K_I / s)(1 + T_a s) P(s)`` at the design point."""
         pl = wheel_plant(
             design,
             wheel,
@@ -138,7 +144,8 @@ class FuzzyDesign(DesignRecord):
             delay_order=delay_order,
         )
         s = control.tf("s")
-        return (self.k_p[wheel] + self.k_i[wheel] / s) * pl.tf
+        lead = 1.0 + self.lead_time[wheel] * s
+        return (self.k_p[wheel] + self.k_i[wheel] / s) * lead * pl.tf
 
     def controller(self, design: Design) -> Controller:
         """The :class:`Controller` of this design for ``design`` (:func:`fuzzy_from_design`)."""
@@ -158,7 +165,14 @@ def fuzzy_from_design(
         )
     surf = load_surface(rec.rule_table, rec.n_grid) if surface is None else surface
     ctl = fuzzy_controller(
-        surf, rec.ke, rec.kde, rec.ku, n_wheels=n, v_ref=rec.speed, engage=rec.engage
+        surf,
+        rec.ke,
+        rec.kde,
+        rec.ku,
+        n_wheels=n,
+        v_ref=rec.speed,
+        engage=rec.engage,
+        lead=rec.lead_time,
     )
     info = dict(ctl.info)
     info.update(rec.as_dict())
