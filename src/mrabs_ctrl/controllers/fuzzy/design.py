@@ -50,7 +50,6 @@ milliseconds after the first time.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import control
@@ -60,12 +59,12 @@ from ...analysis.loops import margins as loop_margins
 from ...design.params import Design
 from ...errors import DesignError
 from ...linear.wheel_plant import wheel_plant
-from ...magnetic.brake_model import coil_model
 from ...tyre import Road, get_road
 from ..defaults import DELAY_ORDER, SAMPLE_TIME
 from ..pid.design import design_pid, search_crossover
 from ..pid.search import SEARCH_RANGE
 from ..protocol import Controller
+from .actuator import lead_time, slew_bandwidth
 from .cache import load_surface
 from .record import DEFAULT_ENGAGE, FuzzyDesign, fuzzy_from_design
 from .rules import RULE_TABLE, validate_table
@@ -78,8 +77,6 @@ __all__ = [
     "PM_FLOOR",
     "design_fuzzy",
     "fuzzy_slip_controller",
-    "lead_time",
-    "slew_bandwidth",
     "surface_slopes",
 ]
 
@@ -93,41 +90,6 @@ PM_FLOOR = 45.0
 spec: the fuzzy law's gains come from the same linear model)."""
 GM_FLOOR_DB = 6.0
 """Gain margin the small-signal PI loop must reach at the design point [dB]."""
-
-
-def lead_time(plant: Any) -> float:
-    """The actuator lag ``T_a`` [s] the fuzzy command leads by, from the linear model.
-
-    The lag of the coil on its driver at the operating point of ``plant`` (a
-    :class:`~mrabs_ctrl.linear.wheel_plant.WheelPlant`): ``L_inc(i_0) / (R_c + K)`` plus the
-    solid steel's eddy secondary (docs/model.md#magnetic-circuit), the pole ``-1 / T_a`` of
-    the model's actuator state (docs/model.md#linearised-wheel-slip-dynamics). The
-    incremental inductance, and with it ``T_a``, falls as the circuit saturates, so it is taken
-    at the design point's equilibrium current, not at ``i_max / 2``.
-    """
-    return float(plant.model.time_constant)
-
-
-def slew_bandwidth(design: Design, wheel: int, plant: Any) -> float:
-    """The fastest crossover the coil can follow at full supply [rad/s].
-
-    The lead ``(1 + T_a s)`` cancels the coil's lag only while the driver's voltage does not
-    saturate. At full supply ``V_s`` the field-equivalent current moves at most at
-    ``r = (V_s - R_c i_0) / L_inc(i_0)`` [A/s] from the equilibrium current ``i_0``
-    (``d psi/dt = V - R_c i``, ``d psi = L_inc d i_s``; the eddy secondary only adds current
-    drawn, docs/model.md#magnetic-circuit). A swing of the field by ``i_0`` (the brake
-    torque from 0 to twice its equilibrium, a dry <-> wet change of friction) at frequency
-    ``w`` needs ``w i_0 <= r``, so the crossover is capped at ``w_a = r / i_0``. An
-    ``ideal_current`` driver has no supply limit: ``inf``.
-    """
-    mr = design.brakes[wheel].mr
-    drv = mr.driver
-    if drv.kind == "ideal_current":
-        return math.inf
-    m = coil_model(mr)
-    i0 = max(float(plant.current), 1e-3 * drv.i_max)
-    rate = (drv.supply_voltage - m.resistance * i0) / m.incremental_inductance(i0)
-    return max(rate, 0.0) / i0
 
 
 def surface_slopes(surface: FuzzySurface) -> tuple[float, float]:
@@ -289,6 +251,7 @@ def design_fuzzy(
         k_p=tuple(out["kp"]),
         k_i=tuple(out["ki"]),
         brake_gain=tuple(out["kb"]),
+        current=tuple(p.current for p in plants),
         lead_time=tuple(leads),
         slopes=(s_e, s_de),
         rule_table=table,

@@ -29,11 +29,15 @@ from ..protocol import (
 from .rules import rule_table_to_rows
 from .surface import FuzzySurface, surface_lookup
 
-__all__ = ["N_HEADER", "fuzzy_controller", "fuzzy_kernel"]
+__all__ = ["N_HEADER", "N_LEAD", "fuzzy_controller", "fuzzy_kernel"]
 
-N_HEADER = 12
+N_LEAD = 11
+"""Points of the lead-time table ``T_a(i)``, evenly spaced on ``[0, i_top]`` [-]."""
+N_HEADER = 12 + N_LEAD
 """Length of the gains-row header
-``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, T_a]``."""
+``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, i_top,
+T_a(0) ... T_a(i_top)]``."""
+_H_ITOP = 11
 
 # state layout of one wheel row
 _S_EPREV = 0  # slip error at the previous sample [-]
@@ -46,9 +50,9 @@ _N_STATE = 3
 def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
     """Incremental fuzzy slip control, one wheel, one control sample (numba cfunc).
 
-    ``i_d = clip(i_d + Ku F dt, 0, demand)``, command ``clip(i_d + T_a Ku F, 0, demand)``.
-    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, T_a,
-    values (n_e*n_de)...]``;
+    ``i_d = clip(i_d + Ku F dt, 0, demand)``, command ``clip(i_d + T_a(i_d) Ku F, 0, demand)``.
+    ``g`` row: ``[Ke, Kde, Ku, n_e, n_de, e_lo, e_hi, de_lo, de_hi, v_ref, engage, i_top,
+    T_a table (N_LEAD), values (n_e*n_de)...]``;
     ``s`` row: ``[e_prev, i_prev, started]``; ``m``: measurement vector (``M_*``).
     Returns the coil-current command [A] in ``[0, demand]``.
     """
@@ -96,7 +100,12 @@ def fuzzy_kernel(g, s, m):  # type: ignore[no-untyped-def]
     i_new = min(max(i_prev + ku * u * dt, 0.0), upper)
     st[_S_EPREV] = e
     st[_S_IPREV] = i_new
-    return min(max(i_new + hdr[11] * ku * u, 0.0), upper)
+    # the actuator's lag at the current aimed at (linear in the table, held beyond it)
+    x = i_new / hdr[_H_ITOP] * (N_LEAD - 1) if hdr[_H_ITOP] > 0.0 else 0.0
+    k = min(int(x), N_LEAD - 2)
+    f = min(x - k, 1.0)
+    t_a = (1.0 - f) * hdr[12 + k] + f * hdr[13 + k]
+    return min(max(i_new + t_a * ku * u, 0.0), upper)
 
 
 def _per_wheel(name: str, value: float | Sequence[float], n_wheels: int) -> np.ndarray:
@@ -111,6 +120,16 @@ def _per_wheel(name: str, value: float | Sequence[float], n_wheels: int) -> np.n
     return np.broadcast_to(arr, (n_wheels,)).copy()
 
 
+def _per_wheel_nonneg(name: str, value: float | Sequence[float], n_wheels: int) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    if arr.ndim != 1 or arr.size not in (1, n_wheels):
+        raise InputError(
+            f"{name} must be a float or a sequence of {n_wheels} per-wheel values, "
+            f"got shape {np.shape(value)}"
+        )
+    return np.broadcast_to(arr, (n_wheels,)).copy()
+
+
 def fuzzy_controller(
     surface: FuzzySurface,
     ke: float | Sequence[float],
@@ -120,7 +139,8 @@ def fuzzy_controller(
     *,
     v_ref: float = 0.0,
     engage: float = 0.0,
-    lead: float | Sequence[float] = 0.0,
+    lead: float | Sequence[float] | np.ndarray = 0.0,
+    lead_top: float | Sequence[float] = 1.0,
 ) -> Controller:
     """Fuzzy slip controller: scaling gains around a compiled Mamdani surface.
 
@@ -138,7 +158,9 @@ def fuzzy_controller(
     anti-windup by clipping the stored current), and the command leads it by the actuator's
     lag ``T_a``: ``i[k] = clip(i_d[k] + T_a * ku * F, 0, demand)``, i.e.
     ``i = (1 + T_a s) i_d`` for small signals, which cancels an actuator ``1 / (T_a s + 1)``
-    (``lead = 0``: ``i = i_d``). On the first active sample
+    (``lead = 0``: ``i = i_d``). ``T_a`` may depend on the current (a coil's incremental
+    inductance falls as its circuit saturates): it is then a table over ``[0, lead_top]``
+    read at ``i_d``. On the first active sample
     (``M_FIRST``) it starts from the measured coil current (bumpless) with zero error rate;
     while ABS is inactive it returns the driver's demand.
 
@@ -154,8 +176,12 @@ def fuzzy_controller(
         Reference speed of the ``Ku`` schedule ``Ku v / v_ref`` [m/s]; 0 (default): none.
     engage : float
         Engage once the slip reaches ``engage x slip_ref`` [-] (default 0: at once).
-    lead : float or sequence of float, length n_wheels
-        ``T_a``, the actuator lag the command leads by [s] (>= 0; default 0: no lead).
+    lead : float, sequence of float (n_wheels) or array_like, shape (n_wheels, N_LEAD)
+        ``T_a``, the actuator lag the command leads by [s] (>= 0; default 0: no lead):
+        one per wheel, or per wheel a table at ``N_LEAD`` currents evenly spaced on
+        ``[0, lead_top]``.
+    lead_top : float or sequence of float, length n_wheels
+        Current of the table's last point [A] (> 0).
 
     Returns
     -------
@@ -176,9 +202,18 @@ def fuzzy_controller(
     for name, val in (("v_ref", v_ref), ("engage", engage)):
         if not (isinstance(val, int | float) and np.isfinite(val) and val >= 0):
             raise InputError(f"{name} must be finite and >= 0, got {val!r}")
-    lead_w = np.broadcast_to(np.atleast_1d(np.asarray(lead, dtype=np.float64)), (n_wheels,))
+    arr = np.asarray(lead, dtype=np.float64)
+    if arr.ndim == 2:
+        if arr.shape != (n_wheels, N_LEAD):
+            raise InputError(
+                f"a lead table must have shape ({n_wheels}, {N_LEAD}), got {arr.shape}"
+            )
+        lead_w = arr.copy()
+    else:
+        lead_w = np.repeat(_per_wheel_nonneg("lead", lead, n_wheels)[:, None], N_LEAD, axis=1)
     if not (np.all(np.isfinite(lead_w)) and np.all(lead_w >= 0.0)):
         raise InputError(f"lead must be finite and >= 0, got {lead!r}")
+    top_w = _per_wheel("lead_top", lead_top, n_wheels)
     n_e, n_de = surface.shape
     header = np.column_stack(
         [
@@ -193,6 +228,7 @@ def fuzzy_controller(
             np.full(n_wheels, surface.de_grid[-1]),
             np.full(n_wheels, float(v_ref)),
             np.full(n_wheels, float(engage)),
+            top_w,
             lead_w,
         ]
     )
@@ -205,7 +241,8 @@ def fuzzy_controller(
         "rule_table": rule_table_to_rows(surface.rule_table),
         "v_ref": float(v_ref),  # [m/s], 0: no schedule
         "engage": float(engage),
-        "lead": lead_w.tolist(),  # [s]
+        "lead": lead_w.tolist(),  # [s] at N_LEAD currents on [0, lead_top]
+        "lead_top": top_w.tolist(),  # [A]
         "law": "incremental: i_d += ku * F(ke*e, kde*de) * dt, i = i_d + lead * ku * F, "
         "both clipped to [0, demand]",
     }

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import control
+import numpy as np
 
 from ...analysis.loops import Margins
 from ...design.params import Design
@@ -20,6 +21,7 @@ from ..defaults import DELAY_ORDER, SAMPLE_TIME
 from ..margin_check import MARGIN_REPORT
 from ..protocol import Controller
 from ..schema import DesignRecord, Key
+from .actuator import lead_table
 from .cache import load_surface
 from .kernel import fuzzy_controller
 from .rules import RULE_TABLE, rule_table_from_rows, rule_table_to_rows
@@ -62,10 +64,12 @@ class FuzzyDesign(DesignRecord):
         Small-signal PI gains [A], [A/s] per unit slip.
     brake_gain : tuple of float
         ``dT_H/di`` at the design point [N m/A].
+    current : tuple of float
+        Equilibrium coil current per wheel at the design point [A].
     lead_time : tuple of float
-        ``T_a`` per wheel: the actuator lag at the design point, by which the command leads
-        the fuzzy law's integrated current [s]
-        (:func:`~mrabs_ctrl.controllers.fuzzy.design.lead_time`).
+        ``T_a`` per wheel: the actuator lag at ``current``, by which the command leads the
+        fuzzy law's integrated current [s] (:func:`~.actuator.lead_time`); the controller
+        follows the coil's lag over the current range (:func:`~.actuator.lead_table`).
     slopes : (float, float)
         ``(s_e, s_de)`` of the surface at the origin [-].
     rule_table : tuple of tuple of int
@@ -101,7 +105,8 @@ class FuzzyDesign(DesignRecord):
         "k_p": Key("small-signal proportional [A per unit slip]", bounds="> 0"),
         "k_i": Key("small-signal integral [A/s per unit slip]", bounds="> 0"),
         "brake_gain": Key("dT_H/di at the design point [N m/A]", bounds="> 0"),
-        "lead_time": Key("actuator lag the command leads by [s]", bounds=">= 0"),
+        "current": Key("equilibrium coil current at the design point [A]", bounds=">= 0"),
+        "lead_time": Key("actuator lag the command leads by, at current [s]", bounds=">= 0"),
     }
     REPORTS: ClassVar = {"margins": replace(MARGIN_REPORT, required=False)}
 
@@ -118,6 +123,7 @@ class FuzzyDesign(DesignRecord):
     k_p: tuple[float, ...]
     k_i: tuple[float, ...]
     brake_gain: tuple[float, ...]
+    current: tuple[float, ...]
     lead_time: tuple[float, ...]
     slopes: tuple[float, float]
     rule_table: tuple[tuple[int, ...], ...] = RULE_TABLE
@@ -172,7 +178,8 @@ def fuzzy_from_design(
         n_wheels=n,
         v_ref=rec.speed,
         engage=rec.engage,
-        lead=rec.lead_time,
+        lead=np.array([lead_table(design, w, rec.current[w], rec.lead_time[w]) for w in range(n)]),
+        lead_top=[float(design.brakes[w].mr.driver.i_max) for w in range(n)],
     )
     info = dict(ctl.info)
     info.update(rec.as_dict())
