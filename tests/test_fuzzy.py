@@ -220,3 +220,52 @@ def test_bad_gains_raise(surface, kw, match):
 
 def test_terms_constant():
     assert TERMS == ("NB", "NM", "NS", "ZE", "PS", "PM", "PB")
+
+
+# --- the lead (1 + T_a s) on the integrated current -----------------------------------------------
+def test_lead_is_the_lag_times_the_integrated_rate(surface):
+    """Command = i_d + T_a di_d/dt (exactly, sample by sample): with a constant T_a the
+    command leads the integrated current by T_a times its increment per sample, and a
+    zero lead gives back the plain incremental law."""
+    lead = 0.15  # [s]
+    c = fuzzy_controller(surface, KE, KDE, KU, n_wheels=1, lead=lead)
+    plain = fuzzy_controller(surface, KE, KDE, KU, n_wheels=1)
+    s, p = c.init(), plain.init()
+    rng = np.random.default_rng(11)
+    for k, slip in enumerate(rng.uniform(0.0, 0.3, 40)):
+        m = meas(float(slip), first=1.0 if k == 0 else 0.0)
+        i_before = s[0, 1]
+        u, s = c.step(s, m)
+        u0, p = plain.step(p, m)
+        assert s[0, 1] == pytest.approx(p[0, 1], abs=1e-12)  # same integrated current
+        assert u0 == pytest.approx(p[0, 1], abs=1e-12)
+        if k > 0:
+            want = s[0, 1] + lead * (s[0, 1] - i_before) / DT
+            assert u == pytest.approx(min(max(want, 0.0), 5.0), abs=1e-9)
+
+
+def test_lead_table_is_read_at_the_integrated_current(surface):
+    """A lead table ``T_a(i)`` on [0, lead_top] is interpolated linearly at i_d."""
+    table = np.linspace(0.3, 0.1, fuzzy.N_LEAD)[None, :]  # [s], falling with current
+    c = fuzzy_controller(surface, KE, KDE, KU, n_wheels=1, lead=table, lead_top=5.0)
+    s = c.init()
+    _, s = c.step(s, meas(0.1, current=2.5, first=1.0))  # e = 0: i_d = 2.5, no move
+    i_before = s[0, 1]
+    u, s = c.step(s, meas(0.098))
+    t_a = float(np.interp(s[0, 1], np.linspace(0.0, 5.0, fuzzy.N_LEAD), table[0]))
+    want = s[0, 1] + t_a * (s[0, 1] - i_before) / DT
+    assert u == pytest.approx(min(want, 5.0), abs=1e-9)  # clipped to the demand
+    assert u > s[0, 1] > i_before  # slip too low: both rise, the command first
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"lead": -0.1}, "lead must be finite and >= 0"),
+        ({"lead": np.zeros((2, 3))}, "lead table must have shape"),
+        ({"lead_top": 0.0}, "lead_top must be finite and > 0"),
+    ],
+)
+def test_bad_lead_raises(surface, kw, match):
+    with pytest.raises(ValueError, match=match):
+        fuzzy_controller(surface, KE, KDE, KU, n_wheels=2, **kw)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -15,13 +16,20 @@ from _margins import check_margins, is_stable
 from mrabs_ctrl import make_controller, simulate
 from mrabs_ctrl.analysis.loops import margins
 from mrabs_ctrl.controllers.defaults import DELAY_ORDER, SAMPLE_TIME
+from mrabs_ctrl.controllers.fuzzy import actuator as fuzzy_actuator
 from mrabs_ctrl.controllers.fuzzy import cache as fuzzy_cache
 from mrabs_ctrl.controllers.fuzzy import design as fuzzy_design
 from mrabs_ctrl.controllers.fuzzy import fuzzy_from_design
 from mrabs_ctrl.controllers.fuzzy.rules import RULE_TABLE, term_centroids
 from mrabs_ctrl.controllers.fuzzy.surface import compile_surface
+from mrabs_ctrl.design import check_design
 from mrabs_ctrl.linear.wheel_plant import wheel_plant
+from mrabs_ctrl.magnetic.brake_model import coil_time_constant
+from mrabs_ctrl.tyre import get_road
 
+FEEDBACK_GAP = 0.03
+"""What feedback ABS costs against the actuator ceiling [-], as in tests/test_closed_loop.py
+(measured there on the fast actuator, a different set from the derived coil checked here)."""
 COARSE = 25
 """Grid of the cache tests [-]: (25 - 1) is a multiple of 6, so the term vertices lie on it;
 the cache code path is the same as for the 97-point default, at 1/15 of the skfuzzy cost."""
@@ -68,17 +76,16 @@ def plant(design, rec, w):
 
 
 def test_motorcycle_dry_asphalt_each_wheel_its_own_crossover(mc, default_surface):
-    """On dry asphalt the motorcycle's rear wheel, unloaded by the pitch, has an open-loop
-    unstable slip pole at its design point; with the integral zero at w_c / 2.5 no
-    crossover gives it PM 45 deg. Each wheel gets its own crossover and, where needed, an
-    integral zero further below it: both loops then meet the floor, checked on the loop
-    itself by an independent root search (tests/_margins.py), and each crossover is the
-    fastest: 5 % faster misses the floor."""
+    """On dry asphalt the motorcycle's wheels differ: the rear, unloaded by the pitch, has an
+    open-loop unstable slip pole at its design point and carries a small current, the front
+    a large one. Each wheel gets its own crossover: both loops, lead included, meet the
+    floor, checked on the loop itself by an independent root search (tests/_margins.py), and
+    each crossover is the fastest allowed: 5 % faster either misses the floor or passes the
+    coil's slew bandwidth (the cap), and the cap is what binds where it is below the fastest
+    crossover the margins allow."""
     rec = fuzzy_design.design_fuzzy(mc, road="asphalt_dry", surface=default_surface)
     floor = (fuzzy_design.PM_FLOOR, fuzzy_design.GM_FLOOR_DB)
-    assert rec.integral_ratio[0] == fuzzy_design.INTEGRAL_RATIO  # front: nominal
-    assert rec.integral_ratio[1] > fuzzy_design.INTEGRAL_RATIO  # rear: needs more phase
-    assert rec.crossover[1] < rec.crossover[0]
+    assert rec.crossover[0] != rec.crossover[1]
     s = control.tf("s")
     for w in range(2):
         loop = rec.loop(mc, w)
@@ -88,24 +95,112 @@ def test_motorcycle_dry_asphalt_each_wheel_its_own_crossover(mc, default_surface
         wc, alpha = rec.crossover[w], rec.integral_ratio[w]
         assert rec.k_i[w] / rec.k_p[w] == pytest.approx(wc / alpha, rel=1e-12)
         assert abs(complex(np.squeeze(loop(1j * wc)))) == pytest.approx(1.0, rel=1e-9)
-        # the same tuning rule 5 % faster misses the floor
-        pl = plant(mc, rec, w)
-        mag = abs(complex(np.squeeze(pl(1j * 1.05 * wc))))
+        # the same tuning rule 5 % faster misses the floor or the coil's slew cap
+        led = (1.0 + rec.lead_time[w] * s) * plant(mc, rec, w)
+        mag = abs(complex(np.squeeze(led(1j * 1.05 * wc))))
         k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * alpha)))
-        assert not margins((k_p + k_p * 1.05 * wc / alpha / s) * pl).meets(*floor)
-    # a ratio below the one chosen for the rear cannot meet the floor at any crossover
-    # (the PI's phase lag at crossover, atan(1 / alpha), is what the unstable pole leaves)
-    rear = plant(mc, rec, 1)
-    below = fuzzy_design.INTEGRAL_RATIOS[
-        fuzzy_design.INTEGRAL_RATIOS.index(rec.integral_ratio[1]) - 1
-    ]
-    for wc in np.geomspace(0.1, 100.0, 25):
-        mag = abs(complex(np.squeeze(rear(1j * wc))))
-        k_p = 1.0 / (mag * abs(1.0 + 1.0 / (1j * below)))
-        assert not margins((k_p + k_p * wc / below / s) * rear).meets(*floor)
-    # it builds (the registry's factory is fuzzy_from_design(design_fuzzy(...)), which
-    # raised DesignError here while one crossover served both wheels)
+        cap = fuzzy_actuator.slew_bandwidth(mc, w, wheel_plant_of(mc, rec, w))
+        faster_ok = margins((k_p + k_p * 1.05 * wc / alpha / s) * led).meets(*floor)
+        assert wc <= cap * (1 + 1e-9)
+        assert not faster_ok or 1.05 * wc > cap
+    # it builds (the registry's factory is fuzzy_from_design(design_fuzzy(...)))
     assert fuzzy_from_design(mc, rec, default_surface).gains.shape[0] == 2
+
+
+def wheel_plant_of(design, rec, w):
+    return wheel_plant(
+        design, w, speed=rec.speed, slip=rec.slip_ref[w], road=rec.road, delay=0.5 * SAMPLE_TIME,
+        delay_order=DELAY_ORDER,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("vehicle", ["quarter_car", "motorcycle"])
+def test_lead_cancels_the_coils_lag(vehicle, qc, mc, default_surface):
+    """The lead is the coil's own lag: at the design point ``T_a`` equals the magnetic
+    model's small-signal lag of the coil on its driver at the equilibrium current
+    (:func:`coil_time_constant`, computed from the circuit, not from the linear model), the
+    linear model has its actuator pole at ``-1 / T_a`` (so ``(1 + T_a s)`` cancels it), and
+    without the lead the same PI gains on the same plant do not meet the margin floor: the
+    lead is what lets the fuzzy law run at this crossover on a slow coil."""
+    d = qc if vehicle == "quarter_car" else mc
+    road = "asphalt_dry" if vehicle == "quarter_car" else "asphalt_wet"
+    rec = fuzzy_design.design_fuzzy(d, road=road, surface=default_surface)
+    s = control.tf("s")
+    floor = (fuzzy_design.PM_FLOOR, fuzzy_design.GM_FLOOR_DB)
+    for w in range(d.vehicle.n_wheels):
+        wp = wheel_plant_of(d, rec, w)
+        t_a = rec.lead_time[w]
+        assert rec.current[w] == pytest.approx(wp.current, rel=1e-12)
+        assert t_a == pytest.approx(coil_time_constant(d.brakes[w].mr, wp.current), rel=0.01)
+        assert np.min(np.abs(wp.tf.poles() + 1.0 / t_a)) <= 1e-6 / t_a
+        unled = (rec.k_p[w] + rec.k_i[w] / s) * wp.tf
+        assert not margins(unled).meets(*floor)
+        assert rec.margins[w].meets(*floor)
+
+
+def test_lead_table_follows_the_coils_saturation(qc, mc):
+    """``T_a(i)`` falls with the current (the incremental inductance falls as the circuit
+    saturates), passes through the design point's lag at the design current, scales with
+    the record's lead (0: none), and is flat for an ``ideal_current`` driver, whose lag does
+    not depend on the current."""
+    for d in (qc, mc):
+        for w in range(d.vehicle.n_wheels):
+            mr = d.brakes[w].mr
+            i0 = 0.4 * mr.driver.i_max
+            tau0 = coil_time_constant(mr, i0)
+            tab = fuzzy_actuator.lead_table(d, w, i0, tau0)
+            grid = np.linspace(0.0, mr.driver.i_max, fuzzy_actuator.N_LEAD)
+            assert tab.shape == (fuzzy_actuator.N_LEAD,)
+            assert np.all(np.diff(tab) < 0.0)
+            assert float(np.interp(i0, grid, tab)) == pytest.approx(tau0, rel=1e-12)
+            np.testing.assert_allclose(fuzzy_actuator.lead_table(d, w, i0, 0.0), 0.0)
+    ideal = dataclasses.replace(
+        qc.brakes[0].mr, driver=dataclasses.replace(qc.brakes[0].mr.driver, kind="ideal_current")
+    )
+    d_ideal = check_design(
+        dataclasses.replace(qc, brakes=(dataclasses.replace(qc.brakes[0], mr=ideal),))
+    )
+    tab = fuzzy_actuator.lead_table(d_ideal, 0, 5.0, 0.01)
+    np.testing.assert_allclose(tab, 0.01, rtol=1e-12)
+
+
+def test_slew_bandwidth_bounds_the_full_supply_swing(qc):
+    """The crossover cap against the coil's python reference (:func:`voltage_step`, the
+    flux-linkage ODE with the amplifier's limits): full supply moves the field from the
+    equilibrium current up by the swing ``A = SWING_FRACTION i_0`` in ``t_up``. ``w_a A`` is
+    the supply voltage's bound of the rate, so ``w_a t_up >= 1`` with the solid steel's
+    eddy secondary (which only slows the field); without it the bound is the rate itself,
+    ``w_a t_up`` about 1 (between 1/2 and 3/2: the incremental inductance varies along the
+    swing). An ``ideal_current`` driver has no cap."""
+    from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics
+    from mrabs_ctrl.magnetic.response import voltage_step
+
+    def with_mr(mr):
+        return check_design(
+            dataclasses.replace(qc, brakes=(dataclasses.replace(qc.brakes[0], mr=mr),))
+        )
+
+    mr = qc.brakes[0].mr
+    no_eddy = with_mr(
+        dataclasses.replace(mr, magnetic=dataclasses.replace(mr.magnetic, eddy="none"))
+    )
+    for d, lo, hi in ((qc, 1.0, np.inf), (no_eddy, 0.5, 1.5)):
+        m = d.brakes[0].mr
+        coil, drv = coil_dynamics(m), brake_driver(m)
+        for road in ("asphalt_wet", "cobblestone_dry"):
+            wp = wheel_plant(d, 0, speed=27.0, slip=0.9 * get_road(road).peak_slip, road=road)
+            w_a = fuzzy_actuator.slew_bandwidth(d, 0, wp)
+            i0 = wp.current
+            psi0 = float(np.interp(i0, coil.tables.current, coil.tables.flux_linkage))
+            target = i0 * (1.0 + fuzzy_actuator.SWING_FRACTION)
+            (t_up,) = voltage_step(
+                coil, drv.supply_voltage, psi0, (target,), limits=(0.0, drv.i_max)
+            )
+            assert lo <= w_a * t_up <= hi, (road, w_a, t_up)
+    ideal = with_mr(
+        dataclasses.replace(mr, driver=dataclasses.replace(mr.driver, kind="ideal_current"))
+    )
+    assert fuzzy_actuator.slew_bandwidth(ideal, 0, wp) == float("inf")
 
 
 def test_surface_slopes_at_origin(default_surface):
@@ -176,16 +271,25 @@ def test_registry_factory_on_a_warm_cache_needs_no_skfuzzy(cache_dir):
 
 
 def test_quarter_car_stop_from_100_kmh(qc):
+    """Quarter car, dry asphalt, 100 km/h, on the derived coil: no lock, the command in the
+    actuator range, and the efficiency under the actuator ceiling of the same coil
+    (:func:`mrabs_ctrl.compare.ceiling_stop`: no controller beats it) and within the cost of
+    feedback ABS of it, with an instant demand and with the 0.2 s ramp (which only delays
+    the brake)."""
+    from mrabs_ctrl.compare import ceiling_stop, torque_envelope
+
     ctl = make_controller("fuzzy", qc, road="asphalt_dry")
-    res = simulate(qc, ctl, road="asphalt_dry", ramp_time=0.0)
-    m = res.metrics
-    # the derived coil (lag ~0.16 s, 5 % torque above the lock torque at i_max) caps it:
-    # measured 0.8707; the fast-actuator oracle and the bars are in test_closed_loop.py
-    assert m["stopped"] and m["efficiency"] >= 0.8707 - 0.01
-    assert m["lock_time"] == 0.0
+    speed = 100.0 / 3.6
     i_max = qc.brakes[0].mr.driver.i_max
-    assert np.all((res.i_cmd >= 0.0) & (res.i_cmd <= i_max))
-    ramped = simulate(qc, ctl, road="asphalt_dry").metrics  # default 0.2 s demand ramp
-    # measured 0.8154 with the ramp (fast oracle 0.9327)
-    assert ramped["efficiency"] >= 0.8154 - 0.01 and ramped["lock_time"] == 0.0
-    assert ramped["efficiency"] <= m["efficiency"]  # the ramp only delays the brake
+    etas = []
+    for ramp in (0.0, 0.2):
+        res = simulate(qc, ctl, road="asphalt_dry", ramp_time=ramp)
+        m = res.metrics
+        top = ceiling_stop(
+            qc, "asphalt_dry", speed, torque_envelope(qc, speed=speed, ramp_time=ramp)
+        )
+        assert m["stopped"] and m["lock_time"] == 0.0
+        assert np.all((res.i_cmd >= 0.0) & (res.i_cmd <= i_max))
+        assert top.efficiency - FEEDBACK_GAP <= m["efficiency"] <= top.efficiency + 1e-3
+        etas.append(m["efficiency"])
+    assert etas[1] <= etas[0]  # the ramp only delays the brake

@@ -15,26 +15,33 @@ The control law per wheel and control sample (sample time ``dt``) is incremental
     e      = slip_ref - slip                      (positive: slip too low -> brake harder)
     de     = (e - e_prev) / dt
     u_norm = F(Ke * e, Kde * de)                  in [-1, 1]
-    i      = clip(i_prev + Ku * u_norm * dt, 0, demand)
+    i_d    = clip(i_d_prev + Ku * u_norm * dt, 0, demand)
+    i      = clip(i_d + T_a(i_d) * Ku * u_norm, 0, demand)
 
-so the fuzzy surface sets the *rate* of the coil-current command. Optionally the rate is
-scheduled with the body speed, ``Ku(v) = Ku clip(v, 1, 60 m/s) / v_ref`` (the slip plant's
-gain falls like ``1/v``), and the controller engages only once the slip reaches
-``engage x slip_ref`` (until then the driver's demand passes through). This integral-like action
-gives zero steady-state slip error, and because the stored command is clipped to the actuator
-range the state never winds up.
+so the fuzzy surface sets the *rate* of a lag-free current ``i_d``, and the command leads it
+by the actuator's lag: ``i = (1 + T_a s) i_d`` for small signals cancels the coil's
+``1 / (T_a s + 1)`` (docs/model.md#magnetic-circuit), read at ``i_d`` from a table of the
+coil's lag over the current (its incremental inductance falls as the circuit saturates). The
+lead is bounded by ``T_a Ku`` (``|F| <= 1``). Optionally the rate is scheduled with the body
+speed, ``Ku(v) = Ku clip(v, 1, 60 m/s) / v_ref`` (the slip plant's gain falls like ``1/v``),
+and the controller engages only once the slip reaches ``engage x slip_ref`` (until then the
+driver's demand passes through). This integral-like action gives zero steady-state slip
+error, and because the stored current is clipped to the actuator range the state never
+winds up.
 
 Modules, each importing only those above it: :mod:`~.rules` (scikit-fuzzy) <-
 :mod:`~.surface` <- :mod:`~.kernel` and :mod:`~.cache` (the on-disk surface cache) <-
-:mod:`~.record` (:class:`FuzzyDesign`, its design-file schema and controller) <-
+:mod:`~.actuator` (the coil's lag and slew bandwidth) <- :mod:`~.record`
+(:class:`FuzzyDesign`, its design-file schema and controller) <-
 :mod:`~.design` (:func:`design_fuzzy`, tuned on the linear slip model).
 """
 
 from __future__ import annotations
 
+from .actuator import SWING_FRACTION, lead_table, lead_time, slew_bandwidth
 from .cache import load_surface
 from .design import INTEGRAL_RATIO, design_fuzzy, fuzzy_slip_controller, surface_slopes
-from .kernel import N_HEADER, fuzzy_controller, fuzzy_kernel
+from .kernel import N_HEADER, N_LEAD, fuzzy_controller, fuzzy_kernel
 from .record import DEFAULT_ENGAGE, FuzzyDesign, fuzzy_from_design
 from .rules import (
     N_UNIVERSE,
@@ -53,8 +60,10 @@ __all__ = [
     "DEFAULT_N_GRID",
     "INTEGRAL_RATIO",
     "N_HEADER",
+    "N_LEAD",
     "N_UNIVERSE",
     "RULE_TABLE",
+    "SWING_FRACTION",
     "TERMS",
     "UNIVERSE",
     "FuzzyDesign",
@@ -67,9 +76,12 @@ __all__ = [
     "fuzzy_from_design",
     "fuzzy_kernel",
     "fuzzy_slip_controller",
+    "lead_table",
+    "lead_time",
     "load_surface",
     "rule_table_from_rows",
     "rule_table_to_rows",
+    "slew_bandwidth",
     "surface_lookup",
     "surface_slopes",
 ]

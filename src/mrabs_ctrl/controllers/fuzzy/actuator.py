@@ -21,12 +21,14 @@ from .kernel import N_LEAD
 __all__ = ["SWING_FRACTION", "lead_table", "lead_time", "slew_bandwidth"]
 
 SWING_FRACTION = 1.0 / 3.0
-"""Field swing the crossover must be able to follow at full supply, as a fraction of the
-equilibrium current [-] (:func:`slew_bandwidth`). Chosen on a tuning set of quarter-car
-mu-jumps that are not in the validation (cobblestone dry <-> wet at 20 m/s, concrete dry ->
-snow at 20 m/s, Magic-Formula dry -> wet asphalt at 12 m/s, designed on the first road):
-1/2 and 1 settle 0.3-0.4 s after an upward jump, 1/3 and 1/5 0.15-0.23 s, 1/100 (the
-delay-limited crossover) oscillates after a downward jump (0.7 -> 1.1 s)."""
+"""Field swing the crossover must be able to follow at the supply voltage's rate bound, as
+a fraction of the equilibrium current [-] (:func:`slew_bandwidth`). Chosen on a tuning set
+of quarter-car mu-jumps that are not in the validation (cobblestone dry <-> wet at 20 m/s,
+concrete dry -> snow at 20 m/s, Magic-Formula dry -> wet asphalt at 12 m/s, each designed
+on its first road; settling into +-0.02 of the reference): on the upward cobblestone jump
+and the Magic-Formula jump 1 settles in 0.40 / 0.28 s, 1/2 in 0.28 / 0.41 s, 1/3 in
+0.23 / 0.15 s, 1/5 in 0.23 / 0.17 s; 1/100 (about the delay-limited crossover) rings
+after the downward cobblestone jump (0.72 s at 1/3, 1.13 s at 1/100)."""
 
 
 def lead_time(plant: Any) -> float:
@@ -45,13 +47,17 @@ def lead_time(plant: Any) -> float:
 def slew_bandwidth(design: Design, wheel: int, plant: Any) -> float:
     """The fastest crossover the coil can follow at full supply [rad/s].
 
-    The lead ``(1 + T_a s)`` cancels the coil's lag only while the driver's voltage does not
-    saturate. At full supply ``V_s`` the field-equivalent current moves at most at
-    ``r = (V_s - R_c i_0) / L_inc(i_0)`` [A/s] from the equilibrium current ``i_0``
-    (``d psi/dt = V - R_c i``, ``d psi = L_inc d i_s``; the eddy secondary only adds current
-    drawn, docs/model.md#magnetic-circuit). A sinusoidal swing of the field by ``A`` at
-    frequency ``w`` needs ``w A <= r``; with ``A = SWING_FRACTION i_0`` (a third of the
-    equilibrium torque) the crossover is capped at ``w_a = r / (SWING_FRACTION i_0)``. An
+    The lead ``(1 + T_a s)`` cancels the coil's lag only while the driver does not saturate.
+    At full supply ``V_s`` the flux linkage moves at most at ``d psi/dt = V_s - R_c i_0``
+    from the equilibrium current ``i_0``, so the field-equivalent current at most at
+    ``r = (V_s - R_c i_0) / L_inc(i_0)`` [A/s] (``d psi = L_inc d i_s``,
+    docs/model.md#magnetic-circuit). This is an upper bound: the solid steel's eddy
+    secondary draws part of the coil current, and once the amplifier's current limit
+    ``i_max`` binds the flux moves more slowly still
+    (:func:`~mrabs_ctrl.magnetic.response.limited_rate`). A sinusoidal field swing of
+    amplitude ``A`` at frequency ``w`` needs ``w A <= r``; with
+    ``A = SWING_FRACTION i_0`` the crossover is capped at ``w_a = r / (SWING_FRACTION i_0)``
+    (the optimism of the bound is in the choice of :data:`SWING_FRACTION`). An
     ``ideal_current`` driver has no supply limit: ``inf``.
     """
     mr = design.brakes[wheel].mr

@@ -1,47 +1,45 @@
-"""Design of the fuzzy slip controller: scaling gains tuned on the linear slip model.
+"""Design of the fuzzy slip controller: scaling gains from the linear slip model and its coil.
 
-The fuzzy law (:mod:`mrabs_ctrl.controllers.fuzzy`) is incremental,
-``di/dt = Ku F(Ke e, Kde de/dt)``. About the origin the surface is ``F ~ s_e e_n + s_de de_n``
-(slopes ``s_e``, ``s_de`` of the compiled surface at 0), so for small signals the controller is
-the PI law in current ::
+The fuzzy law (:mod:`mrabs_ctrl.controllers.fuzzy`) is incremental with a lead,
+``di_d/dt = Ku F(Ke e, Kde de/dt)``, ``i = i_d + T_a di_d/dt``. About the origin the surface
+is ``F ~ s_e e_n + s_de de_n`` (slopes ``s_e``, ``s_de`` of the compiled surface at 0), so
+for small signals the controller is a PI law in current followed by the lead ::
 
-    i = K_I int e dt + K_P e,        K_I = Ku s_e Ke,   K_P = Ku s_de Kde
+    i = (1 + T_a s) (K_P + K_I / s) e,        K_I = Ku s_e Ke,   K_P = Ku s_de Kde
 
-The tuning rule, per wheel, at the design point (speed ``v_d``, slip ``lam_d`` = 0.9 x the
-road's peak slip, the linear model ``P(s)`` command -> slip with coil lag and ZOH delay):
+The linear model ``P(s)`` (command -> slip, docs/model.md#linearised-wheel-slip-dynamics)
+carries the coil's lag ``1 / (T_a s + 1)`` (0.1-0.4 s on the derived coils, with the solid
+steel's eddy secondary, docs/model.md#magnetic-circuit) and the ZOH's half-sample delay. The
+tuning rule, per wheel, at the design point (speed ``v_d``, slip ``lam_d`` = 0.9 x the
+road's peak slip):
 
-1. ``Ke = 1 / (1 - lam_d)``: the error universe [-1, 1] covers the whole slip range, so the
+1. ``T_a``: the linear model's actuator lag at the design point's equilibrium current
+   (:func:`~.actuator.lead_time`): the lead's zero cancels the coil's pole, so the PI
+   sees the slip dynamics and the delay only. The kernel follows the coil's lag over the
+   current (:func:`~.actuator.lead_table`). Without the lead a PI-like law has no phase to
+   spare on a slow coil (its crossover fell to 1.4-9 rad/s).
+2. ``Ke = 1 / (1 - lam_d)``: the error universe [-1, 1] covers the whole slip range, so the
    normalised error reaches its edge only at a locked wheel (``e = lam_d - 1``) and the surface
    never saturates before the wheel does.
-2. The small-signal PI is placed on the linear model at the PID's design point
-   (:func:`~mrabs_ctrl.controllers.pid.design_pid`) but without the derivative: integral
-   zero at ``w_c / alpha_f`` (``alpha_f`` = 2.5, closer to crossover than the PID's
-   ``w_c / 4``, to make up for the missing derivative's speed) and unit loop gain at
-   ``w_c``::
+3. The small-signal PI is placed on ``(1 + T_a s) P(s)``: integral zero at
+   ``w_c / alpha_f`` (``alpha_f`` = 2.5) and unit loop gain at ``w_c``::
 
-       K_P = 1 / (|P(j w_c)| |1 + 1 / (j alpha_f)|),     K_I = K_P w_c / alpha_f
+       K_P = 1 / (|(1 + j w_c T_a) P(j w_c)| |1 + 1 / (j alpha_f)|),   K_I = K_P w_c / alpha_f
 
-   Each wheel has its own crossover, derived like the PID's
-   (:func:`~mrabs_ctrl.controllers.pid.search_crossover`): the fastest ``w_c`` whose
-   small-signal PI loop meets the floor :data:`PM_FLOOR` / :data:`GM_FLOOR_DB` at the design
-   point. Without a derivative the PI cannot use the PID's crossover: on the derived coils'
-   lag (~0.1-0.2 s) a PI at the PID's ``w_c`` is unstable. Where no crossover meets the
-   floor with ``alpha_f`` = 2.5, the integral zero moves further below crossover
-   (:data:`INTEGRAL_RATIOS`, steps of 10^0.2) until one does: a PI's phase at crossover is
-   ``-atan(1 / alpha_f)``, and a wheel whose plant is open-loop unstable at the design
-   point has little phase to spare (the motorcycle's rear on dry asphalt, unloaded by the
-   pitch: slip pole +0.33 1/s against the coil's -3.1 1/s leaves at most 54 deg, so
-   ``alpha_f`` = 2.5 reaches only PM 32 deg and 10 reaches 45 deg at ~1.5 rad/s). A wheel
-   for which no ``alpha_f`` works raises :class:`~mrabs_ctrl.DesignError` naming it and the
-   best margin found.
-3. ``Ku = K_I / (s_e Ke)`` [A/s] and ``Kde = K_P / (Ku s_de)`` [s].
+   Each wheel has its own crossover (:func:`~mrabs_ctrl.controllers.pid.search_crossover`):
+   the fastest ``w_c`` up to the coil's slew bandwidth (:func:`~.actuator.slew_bandwidth`:
+   the lead cancels the lag only while the supply voltage does not saturate) whose loop meets
+   the floor :data:`PM_FLOOR` / :data:`GM_FLOOR_DB` at the design point. Where none meets
+   the floor with ``alpha_f`` = 2.5, the integral zero moves further below crossover
+   (:data:`INTEGRAL_RATIOS`, steps of 10^0.2) until one does (a PI's phase at crossover is
+   ``-atan(1 / alpha_f)``); a wheel for which no ``alpha_f`` works raises
+   :class:`~mrabs_ctrl.DesignError` naming it and the best margin found.
+4. ``Ku = K_I / (s_e Ke)`` [A/s] and ``Kde = K_P / (Ku s_de)`` [s].
 
 ``Ku`` is scheduled with speed, ``Ku v / v_d`` (the plant gain falls like ``1/v``), as the
-PID's gains are. The small-signal margins of ``L`` are reported (no derivative action: the
-phase margin is lower than the PID's). The controller engages, as the PID does, when the slip
-first reaches ``engage x slip_ref`` — by default at 0.5, earlier than the PID's 0.8: the fuzzy
-command's rate is bounded by ``Ku``, so a later engagement lets the slip overshoot further
-(motorcycle, wet asphalt, reference 0.118: peak slip 0.20 engaging at 0.8, 0.155 at 0.5).
+PID's gains are. The small-signal margins of ``L = (K_P + K_I/s)(1 + T_a s) P`` are reported.
+The controller engages, as the PID does, when the slip first reaches ``engage x slip_ref``
+— by default at 0.5, earlier than the PID's 0.8 (:data:`~.record.DEFAULT_ENGAGE`).
 
 The surface comes from :func:`~mrabs_ctrl.controllers.fuzzy.cache.load_surface`: compiled by
 scikit-fuzzy once per machine and cached on disk, so building the controller takes
