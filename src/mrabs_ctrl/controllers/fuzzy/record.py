@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar
 
 import control
+import numpy as np
 
 from ...analysis.loops import Margins
 from ...design.params import Design
@@ -20,6 +21,7 @@ from ..defaults import DELAY_ORDER, SAMPLE_TIME
 from ..margin_check import MARGIN_REPORT
 from ..protocol import Controller
 from ..schema import DesignRecord, Key
+from .actuator import lead_table
 from .cache import load_surface
 from .kernel import fuzzy_controller
 from .rules import RULE_TABLE, rule_table_from_rows, rule_table_to_rows
@@ -62,6 +64,12 @@ class FuzzyDesign(DesignRecord):
         Small-signal PI gains [A], [A/s] per unit slip.
     brake_gain : tuple of float
         ``dT_H/di`` at the design point [N m/A].
+    current : tuple of float
+        Equilibrium coil current per wheel at the design point [A].
+    lead_time : tuple of float
+        ``T_a`` per wheel: the actuator lag at ``current``, by which the command leads the
+        fuzzy law's integrated current [s] (:func:`~.actuator.lead_time`); the controller
+        follows the coil's lag over the current range (:func:`~.actuator.lead_table`).
     slopes : (float, float)
         ``(s_e, s_de)`` of the surface at the origin [-].
     rule_table : tuple of tuple of int
@@ -97,6 +105,8 @@ class FuzzyDesign(DesignRecord):
         "k_p": Key("small-signal proportional [A per unit slip]", bounds="> 0"),
         "k_i": Key("small-signal integral [A/s per unit slip]", bounds="> 0"),
         "brake_gain": Key("dT_H/di at the design point [N m/A]", bounds="> 0"),
+        "current": Key("equilibrium coil current at the design point [A]", bounds=">= 0"),
+        "lead_time": Key("actuator lag the command leads by, at current [s]", bounds=">= 0"),
     }
     REPORTS: ClassVar = {"margins": replace(MARGIN_REPORT, required=False)}
 
@@ -113,6 +123,8 @@ class FuzzyDesign(DesignRecord):
     k_p: tuple[float, ...]
     k_i: tuple[float, ...]
     brake_gain: tuple[float, ...]
+    current: tuple[float, ...]
+    lead_time: tuple[float, ...]
     slopes: tuple[float, float]
     rule_table: tuple[tuple[int, ...], ...] = RULE_TABLE
     n_grid: int = DEFAULT_N_GRID
@@ -127,7 +139,7 @@ class FuzzyDesign(DesignRecord):
         sample_time: float = SAMPLE_TIME,
         delay_order: int = DELAY_ORDER,
     ) -> Any:
-        """Small-signal loop ``(K_P + K_I / s) P(s)`` at the design point."""
+        """Small-signal loop ``(K_P + K_I / s)(1 + T_a s) P(s)`` at the design point."""
         pl = wheel_plant(
             design,
             wheel,
@@ -138,7 +150,8 @@ class FuzzyDesign(DesignRecord):
             delay_order=delay_order,
         )
         s = control.tf("s")
-        return (self.k_p[wheel] + self.k_i[wheel] / s) * pl.tf
+        lead = 1.0 + self.lead_time[wheel] * s
+        return (self.k_p[wheel] + self.k_i[wheel] / s) * lead * pl.tf
 
     def controller(self, design: Design) -> Controller:
         """The :class:`Controller` of this design for ``design`` (:func:`fuzzy_from_design`)."""
@@ -158,7 +171,15 @@ def fuzzy_from_design(
         )
     surf = load_surface(rec.rule_table, rec.n_grid) if surface is None else surface
     ctl = fuzzy_controller(
-        surf, rec.ke, rec.kde, rec.ku, n_wheels=n, v_ref=rec.speed, engage=rec.engage
+        surf,
+        rec.ke,
+        rec.kde,
+        rec.ku,
+        n_wheels=n,
+        v_ref=rec.speed,
+        engage=rec.engage,
+        lead=np.array([lead_table(design, w, rec.current[w], rec.lead_time[w]) for w in range(n)]),
+        lead_top=[float(design.brakes[w].mr.driver.i_max) for w in range(n)],
     )
     info = dict(ctl.info)
     info.update(rec.as_dict())
