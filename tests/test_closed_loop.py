@@ -464,7 +464,8 @@ def jump_stop(name: str, start: str, after: str) -> SimResult:
 def torque_move_time(start: str, after: str) -> float:
     """Fastest time [s] the quarter car's coil can move its field from the equilibrium
     current of ``start`` to that of ``after`` (0.9 x each road's peak slip, 15 m/s): full
-    supply ``+V_s`` up or the bridge's ``-V_s`` down, from the python reference of the coil
+    supply ``+V_s`` up or the bridge's ``-V_s`` down (coil current kept in ``[0, i_max]``, as
+    the amplifier keeps it), from the python reference of the coil
     (:func:`mrabs_ctrl.magnetic.response.voltage_step`, not the simulator's kernel)."""
     from mrabs_ctrl.linear import linearize
     from mrabs_ctrl.magnetic.brake_model import brake_driver, coil_dynamics
@@ -479,8 +480,9 @@ def torque_move_time(start: str, after: str) -> float:
     coil, drv = coil_dynamics(mr), brake_driver(mr)
     psi0 = float(np.interp(i_a, coil.tables.current, coil.tables.flux_linkage))
     volt = drv.supply_voltage if i_b > i_a else -drv.supply_voltage
-    limits = (-drv.i_max if drv.bridge else 0.0, drv.i_max)
-    (t,) = voltage_step(coil, volt, psi0, (i_b,), limits=limits)
+    # the amplifier's current limits [0, i_max] (docs/model.md#coil-and-amplifier): down,
+    # the coil current reaches 0 and the solid steel's eddy secondary sets the rest
+    (t,) = voltage_step(coil, volt, psi0, (i_b,), limits=(0.0, drv.i_max))
     return t
 
 
@@ -495,8 +497,9 @@ def test_mu_jump_designed(name: str, start: str, after: str) -> None:
 
     ``SETTLE`` (0.3 s) is the bar for an actuator that moves its torque at once. The derived
     coil first has to move its field from the old road's equilibrium current to the new one,
-    which at full supply takes ``t_move`` (:func:`torque_move_time`: 0.03 s down from dry to
-    wet asphalt with the bridge's reverse voltage, 0.19 s up from wet to dry, where the
+    which at full supply takes ``t_move`` (:func:`torque_move_time`: 0.06 s down from dry to
+    wet asphalt with the bridge's reverse voltage until the coil current is 0, then the eddy
+    decay; 0.19 s up from wet to dry, where the
     circuit saturates): no controller can settle before the torque has moved.
     """
     limit = SETTLE + torque_move_time(start, after)
