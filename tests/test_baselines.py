@@ -40,7 +40,7 @@ meas = functools.partial(_meas, v=25.0, omega=OMEGA, radius=RADIUS, current=1.0,
 
 # --- bang-bang ---------------------------------------------------------------------------------
 def test_bang_bang_relay_without_hysteresis(qc) -> None:
-    c = bang_bang_controller(qc)
+    c = bang_bang_controller(qc, lead=0.0)  # the MATLAB example's plain relay
     s = c.init()
     u, s = c.step(s, meas(slip=0.05, ref=0.1, first=1.0))
     assert u == DEMAND  # slip below the reference: full demand
@@ -54,7 +54,7 @@ def test_bang_bang_relay_without_hysteresis(qc) -> None:
 
 def test_bang_bang_hysteresis_band_keeps_the_last_decision(qc) -> None:
     h = 0.04  # band [ref - h/2, ref + h/2] = [0.08, 0.12]
-    c = bang_bang_controller(qc, hysteresis=h)
+    c = bang_bang_controller(qc, hysteresis=h, lead=0.0)
     s = c.init()
     outs = []
     for slip in (0.05, 0.11, 0.125, 0.11, 0.09, 0.079, 0.09, 0.121):
@@ -80,6 +80,9 @@ BAD_BB = [
     {"hysteresis": 1.0},
     {"release_level": 1.0},
     {"hysteresis": np.nan},
+    {"lead": -0.1},
+    {"lead": np.inf},
+    {"rate_filter": -1.0},
 ]
 
 
@@ -91,7 +94,7 @@ def test_bang_bang_rejects_bad_options(qc, kwargs) -> None:
 
 def test_bang_bang_is_registered(qc, mc) -> None:
     c = make_controller("bang_bang", qc, road="snow", hysteresis=0.01)
-    assert c.name == "bang_bang" and c.gains.shape == (1, 2)
+    assert c.name == "bang_bang" and c.gains.shape == (1, 4)
     assert make_controller("bang_bang", mc).n_wheels == 2
 
 
@@ -106,6 +109,95 @@ def test_bang_bang_hysteresis_slows_the_limit_cycle(qc) -> None:
     assert wide["abs_cycles"] < narrow["abs_cycles"]
     assert wide["slip_rms"] > narrow["slip_rms"]
     assert narrow["lock_time"] == 0.0 and wide["lock_time"] == 0.0
+
+
+def test_bang_bang_lead_switches_on_the_predicted_slip(qc) -> None:
+    """The lead relay switches on ``lambda + t_lead dlambda/dt`` with ``t_lead = lead *
+    tau_a`` from the design: a slip rising at a constant rate ``r`` below the reference is
+    released once ``lambda + t_lead r`` reaches it (a first-order prediction through the
+    actuator lag), i.e. ``t_lead r`` of slip early; the plain relay only at the reference."""
+    tau = actuator_time(qc, 0)
+    lead = bang_bang_controller(qc, rate_filter=0.0)
+    plain = bang_bang_controller(qc, lead=0.0)
+    assert lead.gains[0, 2] == pytest.approx(tau) and plain.gains[0, 2] == 0.0
+    assert lead.info["actuator_time"] == (tau,)
+    ref, rate = 0.1, 0.2  # [-], [1/s]
+    slips = 0.02 + rate * DT * np.arange(600)
+    first_off = {}
+    for key, c in (("lead", lead), ("plain", plain)):
+        s = c.init()
+        for k, lam in enumerate(slips):
+            u, s = c.step(s, meas(slip=lam, ref=ref, first=float(k == 0)))
+            if u == 0.0:
+                first_off[key] = lam
+                break
+    assert first_off["plain"] > ref >= first_off["plain"] - rate * DT
+    assert first_off["lead"] == pytest.approx(ref - rate * tau, abs=2 * rate * DT)
+
+
+def test_bang_bang_lead_vanishes_on_a_fast_actuator(qc) -> None:
+    """tau_a -> 0: the lead relay is the plain relay, command for command."""
+    import dataclasses
+
+    from mrabs_ctrl.design import check_design
+    from mrabs_ctrl.design.params import CoilOverride
+
+    wb = qc.brakes[0]
+    mr = dataclasses.replace(
+        wb.mr,
+        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
+        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
+        override=CoilOverride(inductance=2e-4, alpha=None),
+    )
+    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=mr),)))
+    tau = actuator_time(fast, 0)
+    assert tau < 1e-3
+    # slips on a 0.01 grid offset 0.005 from the reference, steps of at most one grid point
+    # per sample: the lead tau * |dlambda/dt| <= tau/DT * 0.01 cannot cross 0.005
+    rng = np.random.default_rng(3)
+    slips = np.clip(0.105 + 0.01 * np.cumsum(rng.integers(-1, 2, 400)), 0.005, 0.995)
+    assert 0.01 * tau / DT < 0.005
+    a, b = bang_bang_controller(fast), bang_bang_controller(fast, lead=0.0)
+    sa, sb = a.init(), b.init()
+    diff, seen = 0, set()
+    for k, lam in enumerate(slips):
+        m = meas(slip=lam, ref=0.1, first=float(k == 0))
+        ua, sa = a.step(sa, m)
+        ub, sb = b.step(sb, m)
+        diff += ua != ub
+        seen.add(ua)
+    assert diff == 0 and seen == {0.0, DEMAND}  # the relay switched both ways
+
+
+def test_bang_bang_lead_prevents_the_lock_the_coil_lag_causes(mc) -> None:
+    """Motorcycle on dry concrete from 20 m/s (tuning road and speed, not the validation
+    matrix): the plain relay keeps applying for about tau_a after the slip has passed its
+    reference and the lagging coil carries a wheel into lock; on the fast actuator of the
+    same torque the plain relay does not lock (the lag is the cause), and with the lead
+    (tau_a read from the design) the slow coil does not lock either."""
+    import dataclasses
+
+    from mrabs_ctrl.design import check_design
+    from mrabs_ctrl.design.params import CoilOverride
+
+    brakes = []
+    for wb in mc.brakes:
+        mr = dataclasses.replace(
+            wb.mr,
+            driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
+            magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
+            override=CoilOverride(inductance=2e-4, alpha=None),
+        )
+        brakes.append(dataclasses.replace(wb, mr=mr))
+    fast = check_design(dataclasses.replace(mc, brakes=tuple(brakes)))
+    kw = dict(road="concrete_dry", speed=20.0)
+    plain_fast = simulate(fast, bang_bang_controller(fast, lead=0.0), **kw).metrics
+    plain = simulate(mc, bang_bang_controller(mc, lead=0.0), **kw).metrics
+    led = simulate(mc, bang_bang_controller(mc), **kw)
+    assert plain_fast["lock_time"] == 0.0
+    assert plain["lock_time"] > 0.0
+    assert led.stopped and led.metrics["lock_time"] == 0.0
+    assert led.metrics["efficiency"] <= 1.0
 
 
 # --- rule-based ---------------------------------------------------------------------------------
