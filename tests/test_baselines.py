@@ -216,10 +216,14 @@ def relative(qc, release=200.0, reapply=20.0, build=9.0, hold=0.0165) -> dict:
     }
 
 
+# the actuator-aware parts off: the command is the field, a fixed -a, no phase-4 hold
+INSTANT = dict(actuator_model=0.0, divergence_slip=0.0, release_hold=0.0, build_memory_rate=0.0)
+
+
 @pytest.fixture()
 def rb(qc):
     """The kernel tests' cycle in absolute numbers: release 200 A/s, reapply 20 A/s,
-    build 9 A/s, hold 16.5 ms."""
+    build 9 A/s, hold 16.5 ms, for an instant actuator (:data:`INSTANT`)."""
     return rule_based_controller(
         qc,
         a_minus=A_MINUS,
@@ -229,6 +233,7 @@ def rb(qc):
         speed_drop_fraction=0.03,
         reapply_step=0.6,
         release_floor=0.2,
+        **INSTANT,
         **relative(qc),
     )
 
@@ -290,14 +295,71 @@ def test_rule_based_full_cycle_step_by_step(rb) -> None:
 
 
 def test_rule_based_false_alarm_returns_to_slow_build(rb) -> None:
+    """A -a crossing that falls back without a release: before any release (no memory of
+    a lock level) the driver's build resumes; after one, the slow build."""
     s = rb.init()
     _, s = rb.step(s, meas(decel=0.0, first=1.0, demand=2.0))
     u, s = rb.step(s, meas(decel=A_MINUS + 1.0, demand=2.2))
     assert phase(s) == 2 and u == 2.2
     u, s = rb.step(s, meas(decel=A_MINUS - 1.0, demand=2.4))  # fell back: a build crossing
-    assert phase(s) == 7 and u == 2.2
-    u2, s = rb.step(s, meas(decel=0.0, demand=2.6))
+    assert phase(s) == 1 and u == 2.2  # no release yet: back to the driver's build
+    u, s = rb.step(s, meas(decel=0.0, demand=2.6))
+    assert phase(s) == 1 and u == 2.6  # the driver's demand
+    # a real release, then a new false alarm: slow build
+    _, s = rb.step(s, meas(decel=A_MINUS + 600.0))  # -> 2
+    _, s = rb.step(s, meas(decel=A_MINUS + 600.0))  # 0.6 m/s behind -> 3
+    assert phase(s) == 3
+    _, s = rb.step(s, meas(decel=-(A_PLUS + 5.0)))  # -> 4
+    _, s = rb.step(s, meas(decel=-(A_PLUS + 5.0)))  # +a seen
+    u, s = rb.step(s, meas(decel=0.0))  # +a over -> 7
+    assert phase(s) == 7
+    u, s = rb.step(s, meas(decel=A_MINUS + 1.0))  # -> 2
+    assert phase(s) == 2
+    u, s = rb.step(s, meas(decel=A_MINUS - 1.0))  # false alarm after a release
+    assert phase(s) == 7
+    u2, s = rb.step(s, meas(decel=0.0))
     assert u2 - u == pytest.approx(9.0 * DT)  # slow build, not the driver's ramp
+
+
+def test_rule_based_hold_freezes_the_modelled_field(qc) -> None:
+    """Holds freeze the command at the internal actuator model, a first-order lag
+    ``tau_a`` of the command: after k samples of a constant command c from zero it is
+    ``c (1 - (tau/(tau + dt))^k)`` (backward Euler), not the command itself, which a slow
+    coil has not reached."""
+    c = rule_based_controller(qc, divergence_slip=0.0)
+    tau = actuator_time(qc, 0)
+    s = c.init()
+    k = 40
+    for j in range(k):
+        u, s = c.step(s, meas(decel=0.0, first=float(j == 0)))
+        assert u == DEMAND and phase(s) == 1
+    u, s = c.step(s, meas(decel=A_MINUS + 1.0))  # -a: hold
+    i_hat = DEMAND * (1.0 - (tau / (tau + DT)) ** k)
+    assert phase(s) == 2 and u == pytest.approx(i_hat, rel=1e-12) and u < 0.3 * DEMAND
+    u2, s = c.step(s, meas(decel=A_MINUS + 1.0))
+    assert u2 == u  # held
+
+
+def test_rule_based_divergence_threshold_scales_with_wheel_speed(qc) -> None:
+    """A wheel's deceleration exceeds the body's by ``v dlambda/dt``: the threshold is
+    ``min(a_minus, a_ref + divergence_slip / tau_a * omega R)``. The same deceleration
+    (below a_minus) is a divergence at 3 m/s and not at 25 m/s."""
+    c = rule_based_controller(qc, actuator_model=0.0)
+    rate = rb_mod.DIVERGENCE_SLIP / max(actuator_time(qc, 0), rb_mod.ACTUATOR_TIME_FLOOR)
+    assert c.gains[0, rb_mod._RB_LRATE] == pytest.approx(rate)
+    a_ref = 2.0  # a stable wheel on snow [m/s^2]
+    for v_w, diverging in ((3.0, True), (25.0, False)):
+        s = c.init()
+        om = v_w / RADIUS
+        ramp = np.concatenate([np.linspace(0.0, a_ref, 2000), np.full(1000, a_ref)])
+        for j, d in enumerate(ramp):  # a_ref follows the stable wheel's deceleration
+            _, s = c.step(s, meas(decel=d, omega=om, first=float(j == 0)))
+        assert phase(s) == 1
+        assert s[0, rb_mod._S_AREF] == pytest.approx(a_ref, rel=1e-3)
+        dec = a_ref + 1.5 * rate * 3.0  # above the 3 m/s threshold, below a_minus
+        assert dec < A_MINUS and dec < a_ref + rate * 25.0
+        _, s = c.step(s, meas(decel=dec, omega=om))
+        assert (phase(s) == 2) == diverging
 
 
 def test_rule_based_relative_speed_drop_at_low_speed(rb) -> None:
@@ -352,18 +414,52 @@ def test_rule_based_stable_wheel_without_reacceleration_is_rebuilt(rb) -> None:
 
 
 def test_rule_based_stops_on_a_dry_road_with_the_slow_coil(qc) -> None:
-    """Quarter car on dry concrete from 25 m/s with the derived coil: the build crosses -a
-    before the friction peak and the release brings the still-stable wheel back without
-    reacceleration. With the phase-4 bound the cycle rebuilds and stops shorter than a
-    locked wheel, without lock; without it (the cycle as it was) the command stays at zero
-    and the car rolls on past a locked wheel's stopping distance (or does not stop)."""
+    """Quarter car on dry concrete from 25 m/s with the derived coil: the fast build
+    crosses -a before the friction peak. The cycle without the actuator model (the command
+    taken for the field) and without the phase-4 bound releases the still-stable wheel,
+    which comes back without reacceleration, and waits at zero command: the car rolls on
+    past a locked wheel's stopping distance (or does not stop). The defaults stop shorter
+    than a locked wheel, without lock: the hold freezes the modelled field, the crossing
+    falls back (a false alarm) and the driver's build resumes."""
     kw = dict(road="concrete_dry", speed=25.0)
     none = simulate(qc, "none", **kw).metrics
     res = simulate(qc, make_controller("rule_based", qc), **kw)
     assert res.stopped and res.metrics["lock_time"] == 0.0
     assert res.metrics["stopping_distance"] < none["stopping_distance"]
-    old = simulate(qc, make_controller("rule_based", qc, recover_time=1e6), **kw)
+    old = simulate(qc, make_controller("rule_based", qc, recover_time=1e6, **INSTANT), **kw)
     assert not old.stopped or old.metrics["stopping_distance"] > none["stopping_distance"]
+
+
+def test_rule_based_actuator_model_prevents_the_lock_the_coil_lag_causes(qc) -> None:
+    """Quarter car on snow from 20 m/s (not a validation cell): the cycle for an instant
+    actuator (:data:`INSTANT`, the earlier thresholds) holds the coil's *command* while its
+    field rises on and confirms the divergence late; the eddy-limited release then comes
+    too late and the wheel locks. On the fast actuator of the same torque the same cycle
+    does not lock (the lag is the cause); with the actuator model, the speed-scaled
+    divergence threshold and the phase-4 hold (the defaults) the coil does not lock."""
+    import dataclasses
+
+    from mrabs_ctrl.design import check_design
+    from mrabs_ctrl.design.params import CoilOverride
+
+    wb = qc.brakes[0]
+    mr = dataclasses.replace(
+        wb.mr,
+        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
+        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
+        override=CoilOverride(inductance=2e-4, alpha=None),
+    )
+    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=mr),)))
+    old = dict(INSTANT, speed_drop=0.5, speed_drop_fraction=0.03, reapply_step=0.6)
+    kw = dict(road="snow", speed=20.0)
+    none = simulate(qc, "none", **kw).metrics
+    old_fast = simulate(fast, rule_based_controller(fast, **old), **kw).metrics
+    old_coil = simulate(qc, rule_based_controller(qc, **old), **kw).metrics
+    new = simulate(qc, rule_based_controller(qc), **kw)
+    assert old_fast["lock_time"] == 0.0
+    assert old_coil["lock_time"] > 0.0
+    assert new.stopped and new.metrics["lock_time"] == 0.0
+    assert new.metrics["stopping_distance"] < none["stopping_distance"]
 
 
 def actuator_time_of(ctrl) -> float:
@@ -478,6 +574,10 @@ def test_rule_based_closed_loop_ignores_the_slip_reference(qc) -> None:
         ({"hold_time": -1.0}, "hold_time"),
         ({"reapply_step": 1.5}, "reapply_step"),
         ({"release_floor": 1.0}, "release_floor"),
+        ({"release_hold": 1.5}, "release_hold"),
+        ({"actuator_model": -1.0}, "actuator_model"),
+        ({"divergence_slip": np.nan}, "divergence_slip"),
+        ({"build_memory_rate": -0.1}, "build_memory_rate"),
     ],
 )
 def test_rule_based_rejects_bad_options(qc, kwargs, match) -> None:

@@ -10,27 +10,56 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
 from ...design.params import Design, G
 from ...errors import InputError
 from ..actuator import actuator_time
-from ..protocol import (
-    KERNEL_SIGNATURE,
-    M_ACTIVE,
-    M_DEMAND,
-    M_DT,
-    M_FIRST,
-    M_OMEGA,
-    M_RADIUS,
-    M_WDECEL,
-    Controller,
+from ..protocol import Controller
+from ._rule_kernel import (  # noqa: F401  (layout re-exported for the tests)
+    _N_RB_STATE,
+    _RB_AB,
+    _RB_AM,
+    _RB_AP,
+    _RB_BREL,
+    _RB_DV,
+    _RB_DVREL,
+    _RB_FLOOR,
+    _RB_HOLD4,
+    _RB_LRATE,
+    _RB_NG,
+    _RB_RAPP,
+    _RB_RREL,
+    _RB_RSLOW,
+    _RB_STEP,
+    _RB_TACT,
+    _RB_TAU,
+    _RB_THOLD,
+    _RB_TREC,
+    _RB_TREF,
+    _RB_VLOCK,
+    _S_AREF,
+    _S_CMD,
+    _S_DEC,
+    _S_DROP,
+    _S_IHAT,
+    _S_ILOCK,
+    _S_IMIN,
+    _S_MEM,
+    _S_PHASE,
+    _S_SEENAP,
+    _S_TIMER,
+    _S_VCROSS,
+    PHASES,
+    _rule_based_kernel,
 )
 
 __all__ = [
+    "ACTUATOR_MODEL",
     "ACTUATOR_TIME_FLOOR",
+    "BUILD_MEMORY_RATE",
     "BUILD_RATE",
+    "DIVERGENCE_SLIP",
     "HOLD_TIME",
     "PHASES",
     "REAPPLY_RATE",
@@ -43,13 +72,16 @@ __all__ = [
 
 # Actuator-relative constants: rates in i_max per actuator time constant tau_a (actuator_time:
 # the coil's small-signal lag on its driver, or the hydraulic lag + delay), times in tau_a,
-# so the same cycle runs on a 20 ms or a 0.16 s actuator. Tuned (stop on every road, no lock
-# on dry roads, fewest locks elsewhere) on a set disjoint from the validation matrix of
-# tests/test_closed_loop.py (100 km/h; quarter car asphalt_dry / asphalt_wet / snow,
-# motorcycle asphalt_wet / cobblestone_wet / snow): quarter car concrete_dry,
-# cobblestone_dry, cobblestone_wet, magic_formula_dry at 100 km/h, asphalt_dry at 80,
-# asphalt_wet at 60, snow at 80; motorcycle asphalt_dry, concrete_dry, cobblestone_dry at 100,
-# asphalt_wet at 60, snow at 80, cobblestone_wet at 80; MR brake, checked on the hydraulic.
+# so the same cycle runs on a 20 ms or a 0.16 s actuator. Tuned (stop on every road, no lock,
+# then the mean efficiency and the gap to the actuator ceiling) on a set disjoint from the
+# validation matrix of tests/test_closed_loop.py (100 km/h; quarter car asphalt_dry /
+# asphalt_wet / snow, motorcycle asphalt_wet / cobblestone_wet / snow; the dry<->wet asphalt
+# mu-jumps): quarter car concrete_dry, cobblestone_dry, cobblestone_wet, magic_formula_dry
+# at 100 km/h, asphalt_dry at 80, asphalt_wet at 60, snow at 80; motorcycle concrete_dry,
+# cobblestone_dry at 100, asphalt_wet at 60, snow at 80, cobblestone_wet at 80; the quarter
+# car's concrete_dry <-> cobblestone_wet jump at 15 m/s from 80 km/h; MR brake, checked on
+# the hydraulic brake and a fast actuator (no lock) and with the MR-built cycle on the
+# hydraulic brake (compare_brakes).
 RELEASE_RATE = 10.0
 """Release ramp [i_max / tau_a]: a step for the actuator. (0.67, the old 200 A/s on a 6 A,
 20 ms coil, lets the slow coil's current rise ~0.1 s into the release: locks at 60 km/h.)"""
@@ -71,151 +103,49 @@ back without the reacceleration +a that ends phase 4; without this bound the cyc
 there at zero command and the vehicle did not stop (quarter car, dry asphalt: efficiency
 0.085). 1 tau_a recovers faster on dry roads but rebuilds before a wheel on snow has
 reaccelerated (more locks), 3 the reverse."""
-REAPPLY_STEP = 0.6
-"""Phase-7 start between the lowest and the starting command of the last release [-]."""
+REAPPLY_STEP = 0.8
+"""Phase-7 start between the lowest and the starting field of the last release [-] (0.6,
+the old value, rebuilds from further down: mean gap to the ceiling on the tuning set 0.005
+wider)."""
+ACTUATOR_MODEL = 1.0
+"""Time constant of the cycle's internal actuator model [tau_a]: a first-order lag of the
+command, the field-equivalent current the actuator has reached (the pressure model of
+production ABS, which measures no wheel pressure either). A hold freezes the command at
+this estimate, the memories ``i_lock`` / ``i_min`` are taken from it: holding the
+*command* of a slow coil lets its field rise on for ~tau_a, past the friction peak. 0.5
+(faster than the coil) widens the mean gap to the ceiling on the tuning set by 0.008 and
+locks the motorcycle on dry concrete; 2 (slower) by 0.002."""
+DIVERGENCE_SLIP = 0.1
+"""Slip a diverging wheel gains in one actuator time [-]: the deceleration threshold is
+``min(-a, a_ref + (DIVERGENCE_SLIP / tau_a) omega R)``, ``a_ref`` the stable wheel's
+filtered deceleration (the body's, filter tau_a). A wheel's deceleration exceeds the
+body's by ``v dlambda/dt``, which at low speed stays below ``-a`` until the slip is deep;
+the eddy-limited release (~0.4 s) then comes too late (motorcycle snow at 80 km/h: rear
+lock at 3.3 m/s). Flags a slip rate of 0.1 per tau_a (0.6 1/s on the quarter car's coil);
+0.05 releases too often (lowest tuning efficiency 0.60 against 0.78), 0.2 locks the
+motorcycle on wet asphalt at 60 km/h."""
+SPEED_DROP = 0.25
+"""Phase-2 release threshold on the wheel's lag behind the ``-a`` line [m/s] (the old
+0.5 m/s, chosen on the 20 ms coil). The slow coil's release acts ~tau_a after it starts, so
+the confirmation must be shorter (0.5: the motorcycle front locks on dry concrete at the end
+of the stop; 0.2 locks it again through over-frequent releases)."""
+SPEED_DROP_FRACTION = 0.015
+"""Relative phase-2 threshold, fraction of the wheel speed at the ``-a`` crossing [-] (the
+old 0.03; halved with :data:`SPEED_DROP`)."""
+RELEASE_HOLD = 0.5
+"""On entering phase 4 (the wheel stopped diverging) the command is held at no less than
+this fraction of the modelled field [-]. A release to zero on a slow coil keeps the field
+falling for its eddy-limited ~0.4 s after the wheel has recovered (the slip falls far below
+the peak); 0 (the old cycle) widens the mean gap to the ceiling on the tuning set by
+0.011, 0.8 locks the motorcycle on snow."""
+BUILD_MEMORY_RATE = 0.2
+"""Phase-7 build ramp below the memory ``i_lock`` [i_lock / tau_a], so the build takes the
+same time on snow (i_lock ~3 A) as on dry asphalt (~17 A); above ``i_lock`` (the friction
+has risen, or the memory came from a false alarm) the absolute :data:`BUILD_RATE`."""
 RELEASE_FLOOR = 0.0
 """Phase-3 release floor, fraction of the command at the release start [-]: none. A slow
 actuator's current lags the command, so any floor holds the torque up while the wheel
 diverges (0.2, the old value, and 0.1 lock more often on the tuning set)."""
-
-PHASES: dict[int, str] = {
-    1: "build (driver demand)",
-    2: "hold (-a exceeded, test the speed drop)",
-    3: "release",
-    4: "hold (after release, wait for reacceleration)",
-    5: "reapply fast (+A exceeded)",
-    6: "hold (+a < acceleration < +A)",
-    7: "build slowly",
-}
-"""Phase numbers of the rule-based cycle (state ``[0]``) and their meaning."""
-
-# gains layout
-_RB_AM = 0  # -a: deceleration threshold [m/s^2] (positive number)
-_RB_AP = 1  # +a: reacceleration threshold [m/s^2]
-_RB_AB = 2  # +A: large reacceleration threshold [m/s^2]
-_RB_DV = 3  # speed-drop threshold of phase 2 [m/s]
-_RB_RREL = 4  # release rate [A/s]
-_RB_RAPP = 5  # fast reapply rate [A/s]
-_RB_RSLOW = 6  # slow build rate [A/s]
-_RB_THOLD = 7  # longest hold in phase 4 without +a before releasing further [s]
-_RB_TAU = 8  # deceleration filter time constant [s] (0: none)
-_RB_STEP = 9  # phase-7 start, fraction between the lowest and the starting release command [-]
-_RB_FLOOR = 10  # phase-3 release floor, fraction of the last release level [-]
-_RB_DVREL = 11  # phase-2 speed-drop threshold relative to the wheel speed at -a [-]
-_RB_VLOCK = 12  # wheel circumferential speed below which the wheel counts as locked [m/s]
-_RB_TREC = 13  # phase 4: without +a for this long, the release has acted: rebuild [s]
-_RB_NG = 14
-# state layout
-_S_PHASE = 0  # phase number (PHASES)
-_S_CMD = 1  # current command [A]
-_S_TIMER = 2  # time in the phase [s]
-_S_DROP = 3  # phase 2: integral of (decel - a) [m/s]
-_S_DEC = 4  # filtered deceleration [m/s^2]
-_S_ILOCK = 5  # command when the last release began [A]
-_S_SEENAP = 6  # phase 4: +a seen (1.0) or not
-_S_IMIN = 7  # lowest command of the last release [A]
-_S_VCROSS = 8  # wheel circumferential speed at the last -a crossing [m/s]
-_N_RB_STATE = 9
-
-
-@nb.cfunc(KERNEL_SIGNATURE, cache=True)
-def _rule_based_kernel(g, s, m):
-    dem = m[M_DEMAND]
-    dt = m[M_DT]
-    if m[M_ACTIVE] < 0.5:
-        s[_S_PHASE] = 1.0
-        s[_S_CMD] = dem
-        return dem
-    raw = m[M_WDECEL]
-    v_wheel = m[M_OMEGA] * m[M_RADIUS]  # wheel circumferential speed [m/s]
-    if m[M_FIRST] > 0.5:
-        s[_S_PHASE] = 1.0
-        s[_S_CMD] = dem
-        s[_S_TIMER] = 0.0
-        s[_S_DROP] = 0.0
-        s[_S_DEC] = raw
-        s[_S_ILOCK] = dem
-        s[_S_SEENAP] = 0.0
-        s[_S_IMIN] = 0.0
-        s[_S_VCROSS] = v_wheel
-    tau = g[_RB_TAU]
-    if tau > 0.0:
-        s[_S_DEC] += (raw - s[_S_DEC]) * dt / (tau + dt)
-    else:
-        s[_S_DEC] = raw
-    dec = s[_S_DEC]  # wheel circumferential deceleration [m/s^2]; < 0: reacceleration
-    a_minus = g[_RB_AM]
-    a_plus = g[_RB_AP]
-    a_big = g[_RB_AB]
-    phase = int(s[_S_PHASE] + 0.5)
-    cmd = s[_S_CMD]
-    s[_S_TIMER] += dt
-    nxt = phase
-    locked = v_wheel < g[_RB_VLOCK]
-    if phase == 1:
-        cmd = dem
-        if dec > a_minus or locked:
-            nxt = 2
-    elif phase == 2:
-        s[_S_DROP] += (dec - a_minus) * dt
-        if locked or s[_S_DROP] > min(g[_RB_DV], g[_RB_DVREL] * s[_S_VCROSS]):
-            s[_S_ILOCK] = cmd
-            nxt = 3
-        elif dec <= a_minus:
-            nxt = 7
-    elif phase == 3:
-        if locked:
-            cmd = max(cmd - g[_RB_RREL] * dt, 0.0)
-        else:
-            cmd = max(cmd - g[_RB_RREL] * dt, min(cmd, g[_RB_FLOOR] * s[_S_ILOCK]))
-            if dec <= a_minus:
-                nxt = 4
-    elif phase == 4:
-        if locked:
-            s[_S_ILOCK] = cmd
-            nxt = 3
-        elif -dec > a_big:
-            nxt = 5
-        elif -dec > a_plus:
-            s[_S_SEENAP] = 1.0
-        elif s[_S_SEENAP] > 0.5:
-            nxt = 7  # reacceleration over: the wheel runs with the body again
-        elif dec > a_minus:
-            s[_S_ILOCK] = cmd
-            nxt = 3
-        elif s[_S_TIMER] > g[_RB_TREC]:
-            nxt = 7  # no reacceleration, no divergence: the wheel was stable; rebuild
-        elif s[_S_TIMER] > g[_RB_THOLD]:
-            cmd = max(cmd - g[_RB_RREL] * dt, 0.0)  # low friction: release further until +a
-            s[_S_IMIN] = min(s[_S_IMIN], cmd)
-    elif phase == 5:
-        cmd += g[_RB_RAPP] * dt
-        if -dec <= a_big:
-            nxt = 6
-    elif phase == 6:
-        if -dec > a_big:
-            nxt = 5
-        elif -dec <= a_plus:
-            nxt = 7
-    else:  # phase 7
-        cmd += g[_RB_RSLOW] * dt
-        if dec > a_minus or locked:
-            nxt = 2
-    if nxt != phase:
-        if nxt == 4:
-            s[_S_IMIN] = cmd
-        if nxt == 7 and (phase == 4 or phase == 6):
-            i_min = min(s[_S_IMIN], cmd)
-            cmd = max(cmd, i_min + g[_RB_STEP] * (s[_S_ILOCK] - i_min))
-        if nxt == 2:
-            s[_S_VCROSS] = v_wheel
-        s[_S_TIMER] = 0.0
-        s[_S_DROP] = 0.0
-        s[_S_SEENAP] = 0.0
-        s[_S_PHASE] = float(nxt)
-    cmd = min(max(cmd, 0.0), dem)
-    s[_S_CMD] = cmd
-    return cmd
 
 
 def rule_based_controller(
@@ -225,7 +155,7 @@ def rule_based_controller(
     a_minus: float = 1.4 * G,
     a_plus: float = 0.8 * G,
     a_big: float = 4.5 * G,
-    speed_drop: float = 0.5,
+    speed_drop: float = SPEED_DROP,
     release_rate: float = RELEASE_RATE,
     reapply_rate: float = REAPPLY_RATE,
     build_rate: float = BUILD_RATE,
@@ -233,19 +163,25 @@ def rule_based_controller(
     decel_filter: float = 0.0,
     reapply_step: float = REAPPLY_STEP,
     release_floor: float = RELEASE_FLOOR,
-    speed_drop_fraction: float = 0.03,
+    speed_drop_fraction: float = SPEED_DROP_FRACTION,
     lock_speed: float = 1.0,
     recover_time: float = RECOVER_TIME,
+    build_memory_rate: float = BUILD_MEMORY_RATE,
+    actuator_model: float = ACTUATOR_MODEL,
+    divergence_slip: float = DIVERGENCE_SLIP,
+    release_hold: float = RELEASE_HOLD,
 ) -> Controller:
     """Production-style ABS cycle on wheel speed and wheel deceleration only.
 
     The logic sees the wheel's circumferential deceleration ``d = -d(omega R)/dt``
     (``M_WDECEL``, a backward difference of the measured wheel speed; ``d < 0`` is
     reacceleration), the measured wheel speed (``M_OMEGA``, ``M_RADIUS``), the driver's
-    demand and the sample time. It keeps its own command and
-    never reads the slip, the body speed or the slip reference (``M_SLIP``, ``M_V``,
-    ``M_SLIP_REF``): a production ABS has none of them. The measured coil current is not read
-    either, because with the hydraulic brake that slot holds the line pressure [Pa].
+    demand and the sample time. It keeps its own command and a model of the actuator (a
+    first-order lag ``actuator_model * tau_a`` of the command, ``i_hat``: what the field has
+    reached) and never reads the slip, the body speed or the slip reference (``M_SLIP``,
+    ``M_V``, ``M_SLIP_REF``): a production ABS has none of them. Nor does it read the
+    measured current (``M_CURRENT``): like the pressure model of a hydraulic ABS, which
+    measures no wheel pressure, the model stands in for it.
 
     State machine (phase numbers as in the Bosch control cycle, :data:`PHASES`; ``a`` =
     ``a_minus``, ``+a`` = ``a_plus``, ``A`` = ``a_big``)::
@@ -253,8 +189,9 @@ def rule_based_controller(
         phase | command                   | leaves when                        | to
         ------+---------------------------+------------------------------------+----
           1   | driver demand (build)     | d > a (-a exceeded), or locked     | 2
-          2   | hold                      | int (d - a) dt > dv_rel, or locked | 3
-              |                           | d <= a         (false alarm)       | 7
+          2   | hold at i_hat             | int (d - a) dt > dv_rel, or locked | 3
+              |                           | d <= a: false alarm (no release    | 7
+              |                           | yet: back to the driver's build)   | (1)
           3   | release at release_rate,  | d <= a and not locked              | 4
               | not below release_floor * |                                    |
               | (command at release start;|                                    |
@@ -263,31 +200,39 @@ def rule_based_controller(
               | without +a: release on at | -d > A         (high friction)     | 5
               | release_rate              | -d fell below +a after exceeding it| 7
               |                           | d > a          (still diverging)   | 3
-              |                           | recover_time without +a (stable)   | 7
+              |                           | recover_time without +a and d > 0  | 7
           5   | reapply at reapply_rate   | -d <= A                            | 6
-          6   | hold                      | -d > A                             | 5
+          6   | hold at i_hat             | -d > A                             | 5
               |                           | -d <= +a                           | 7
-          7   | build at build_rate       | d > a, or locked                   | 2
+          7   | build at build_rate (below| d > a, or locked                   | 2
+              | i_lock after a release:   |                                    |
+              | build_memory_rate i_lock) |                                    |
 
     with ``dv_rel = min(speed_drop, speed_drop_fraction * v_w0)``, ``v_w0`` the wheel's
     circumferential speed ``omega R`` at the ``-a`` crossing, and *locked* meaning
     ``omega R < lock_speed``: a wheel that has stopped turning shows no deceleration at all
-    (``d = 0``), so the deceleration alone would take it for a stable one.
+    (``d = 0``), so the deceleration alone would take it for a stable one. The threshold
+    ``a`` is ``min(a_minus, a_ref + (divergence_slip / tau_a) omega R)``, ``a_ref`` the
+    wheel's deceleration filtered (time constant tau_a) while it builds stably (phases 1, 7):
+    at low speed a diverging wheel decelerates only ``v dlambda/dt`` faster than the body,
+    below ``a_minus`` until its slip is deep.
 
-    On entering phase 7 from 4 or 6 the command jumps to at least
-    ``i_min + reapply_step * (i_lock - i_min)`` (``i_lock``: command when the last release
-    began, ``i_min``: lowest command of that release), the pressure memory of production
-    logics. The command is kept in ``[0, demand]`` (anti-windup); the cycle restarts in
-    phase 1 when ABS engages (``M_FIRST``) and returns the demand while ABS is inactive.
+    On entering phase 4 the command is held at no less than ``release_hold * i_hat`` (a slow
+    field would otherwise go on falling after the wheel has recovered). On entering phase 7
+    from 4 or 6 the command jumps to at least ``i_min + reapply_step * (i_lock - i_min)``
+    (``i_lock``: the modelled field when the last release began, ``i_min``: its lowest
+    during that release), the pressure memory of production logics. The command is kept
+    in ``[0, demand]`` (anti-windup); the cycle restarts in phase 1 when ABS engages
+    (``M_FIRST``) and returns the demand while ABS is inactive.
 
     Phase 2 stands in for the Bosch slip threshold (which needs a vehicle-speed estimate):
     the release starts once the wheel has fallen ``dv_rel`` behind a line through its speed
     at the ``-a`` crossing with slope ``-a``, i.e. once it has clearly decelerated faster
-    than the vehicle can. The relative part (3 % of the wheel speed, like a slip threshold)
-    takes over below about 17 m/s, where the slip dynamics are fast (their pole scales with
-    ``1/v``) and a fixed 0.5 m/s would let the wheel lock. A ``-a`` crossing
-    caused by a fast build (slip still rising on the stable side of the friction peak) ends
-    in phase 7 instead.
+    than the vehicle can. The relative part (1.5 % of the wheel speed, like a slip
+    threshold) takes over below about 17 m/s, where the slip dynamics are fast (their pole
+    scales with ``1/v``). A ``-a`` crossing caused by a fast build (slip still rising on the
+    stable side of the friction peak) ends in phase 7 instead, or, before any release, in
+    phase 1: with no memory of a lock level yet there is no reason to build slowly.
 
     Rates and times are actuator-relative (``tau_a``:
     :func:`~mrabs_ctrl.controllers.actuator.actuator_time`, the coil's small-signal lag
@@ -295,7 +240,7 @@ def rule_based_controller(
     :data:`ACTUATOR_TIME_FLOOR`): a rate ``r`` ramps the command at ``r i_max / tau_a``
     [A/s], a time ``t`` lasts ``t tau_a`` [s]. The same cycle then runs on any brake; the
     actuator's lag, not the tyre, sets how soon a release or a build takes effect. The
-    module constants (:data:`RELEASE_RATE` ... :data:`RECOVER_TIME`) record the set they
+    module constants (:data:`RELEASE_RATE` ... :data:`BUILD_MEMORY_RATE`) record the set they
     were tuned on, which excludes the validation matrix of ``tests/test_closed_loop.py``.
 
     Threshold choice (one set for both vehicles; the deceleration thresholds are the
@@ -313,11 +258,13 @@ def rule_based_controller(
     - ``+A = 4.5 g``: after a release the wheel reaccelerates at up to 2.5-4 g on snow and
       3.5-5 g on wet cobblestone but 9-30 g on asphalt (measured), so ``+A`` flags high
       friction, where the command is reapplied fast.
-    - ``speed_drop`` 0.5 m/s, ``speed_drop_fraction`` 0.03, ``lock_speed`` 1 m/s (half the
-      2 m/s ABS cut-off), ``reapply_step`` 0.6.
-    - Rates and times: :data:`RELEASE_RATE` (a step for the actuator), :data:`REAPPLY_RATE`,
-      :data:`BUILD_RATE`, :data:`HOLD_TIME`, :data:`RECOVER_TIME`, :data:`RELEASE_FLOOR`
-      (their docstrings give the reasons and the tuning set).
+    - ``lock_speed`` 1 m/s (half the 2 m/s ABS cut-off).
+    - :data:`SPEED_DROP`, :data:`SPEED_DROP_FRACTION`, :data:`REAPPLY_STEP`,
+      :data:`DIVERGENCE_SLIP`, :data:`RELEASE_HOLD`, :data:`ACTUATOR_MODEL`, and the rates
+      and times :data:`RELEASE_RATE` (a step for the actuator), :data:`REAPPLY_RATE`,
+      :data:`BUILD_RATE`, :data:`BUILD_MEMORY_RATE`, :data:`HOLD_TIME`,
+      :data:`RECOVER_TIME`, :data:`RELEASE_FLOOR` (their docstrings give the reasons and the
+      tuning set).
 
     Parameters
     ----------
@@ -360,21 +307,33 @@ def rule_based_controller(
     recover_time : float
         Longest phase-4 wait for ``+a`` before rebuilding (phase 7) [tau_a]; longer than
         ``hold_time`` (else phase 4 never releases further).
+    build_memory_rate : float
+        Phase-7 ramp below the memory ``i_lock`` after a release [i_lock / tau_a], ``>= 0``
+        (0: :data:`BUILD_RATE` throughout).
+    actuator_model : float
+        Time constant of the internal actuator model [tau_a, unfloored], ``>= 0`` (0: the
+        model is the command, the cycle of an instant actuator).
+    divergence_slip : float
+        Slip per actuator time that lowers the deceleration threshold at low speed [-],
+        ``>= 0`` (0: ``a_minus`` throughout).
+    release_hold : float
+        Phase-4 entry hold, fraction of the modelled field, in ``[0, 1]`` [-] (0: keep the
+        released command).
 
     Returns
     -------
     Controller
-        Name ``"rule_based"``; gains ``(n_wheels, 14)`` in absolute units ([A/s], [s]),
-        ``info["actuator_time"]`` the ``tau_a`` per wheel [s]; state ``(n_wheels, 9)`` =
+        Name ``"rule_based"``; gains ``(n_wheels, 19)`` in absolute units ([A/s], [s]),
+        ``info["actuator_time"]`` the ``tau_a`` per wheel [s]; state ``(n_wheels, 12)`` =
         ``[phase, command, timer, speed drop, filtered decel, i_lock, +a seen, i_min,
-        v_w0]``.
+        v_w0, i_hat, memory set, a_ref]``.
 
     Raises
     ------
     ValueError
         A non-finite or non-positive threshold or rate, ``a_big <= a_plus``, a negative hold
-        time or filter constant, ``reapply_step`` outside ``[0, 1]`` or ``release_floor``
-        outside ``[0, 1)``.
+        time, filter constant or model option, ``reapply_step`` or ``release_hold`` outside
+        ``[0, 1]`` or ``release_floor`` outside ``[0, 1)``.
     """
     vals = {
         "a_minus": a_minus,
@@ -397,16 +356,20 @@ def rule_based_controller(
             f"rule_based: a_big = {a_big!r} m/s^2 must exceed a_plus = {a_plus!r} m/s^2 "
             "(+A is the large reacceleration threshold)"
         )
-    for key, val in (
-        ("hold_time", hold_time),
-        ("decel_filter", decel_filter),
-    ):
+    extra = {
+        "build_memory_rate": build_memory_rate,
+        "actuator_model": actuator_model,
+        "divergence_slip": divergence_slip,
+    }
+    for key, val in (("hold_time", hold_time), ("decel_filter", decel_filter), *extra.items()):
         x = float(val)
         if not (math.isfinite(x) and x >= 0.0):
-            raise InputError(f"rule_based: {key} = {val!r} must be a finite number >= 0 [s]")
+            raise InputError(f"rule_based: {key} = {val!r} must be a finite number >= 0")
+    for key, val in (("reapply_step", reapply_step), ("release_hold", release_hold)):
+        x = float(val)
+        if not (math.isfinite(x) and 0.0 <= x <= 1.0):
+            raise InputError(f"rule_based: {key} = {val!r} must be in [0, 1]")
     step = float(reapply_step)
-    if not (math.isfinite(step) and 0.0 <= step <= 1.0):
-        raise InputError(f"rule_based: reapply_step = {reapply_step!r} must be in [0, 1]")
     floor = float(release_floor)
     if not (math.isfinite(floor) and 0.0 <= floor < 1.0):
         raise InputError(f"rule_based: release_floor = {release_floor!r} must be in [0, 1)")
@@ -436,6 +399,11 @@ def rule_based_controller(
         rows[w, _RB_RSLOW] = build_rate * i_max / tau
         rows[w, _RB_THOLD] = hold_time * tau
         rows[w, _RB_TREC] = recover_time * tau
+        rows[w, _RB_BREL] = build_memory_rate / tau
+        rows[w, _RB_LRATE] = divergence_slip / tau
+        rows[w, _RB_TREF] = tau
+        rows[w, _RB_HOLD4] = release_hold
+        rows[w, _RB_TACT] = actuator_model * actuator_time(design, w)
     state = np.zeros((n, _N_RB_STATE))
     state[:, _S_PHASE] = 1.0
     info = {key: float(val) for key, val in vals.items()}
@@ -444,6 +412,8 @@ def rule_based_controller(
         decel_filter=float(decel_filter),
         reapply_step=step,
         release_floor=floor,
+        release_hold=float(release_hold),
         actuator_time=tuple(taus),
+        **{key: float(val) for key, val in extra.items()},
     )
     return Controller("rule_based", rows, state, _rule_based_kernel, info)
