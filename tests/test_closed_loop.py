@@ -27,6 +27,7 @@ Reproduce the printed matrix (efficiency, ceiling, fast oracle, fast ceiling, lo
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from concurrent.futures import ThreadPoolExecutor
@@ -101,6 +102,8 @@ numerics (RK4 in time at 1 ms, the resistances on the ceiling's speed, second or
 # checks that set against this constant, and the derived-coil cells it is applied to are a
 # different set.
 FEEDBACK_GAP = 0.03  # [-]
+# The baselines' bar (0.85) allows them 0.10 more loss than the designed controllers' (0.95):
+# below the ceiling they keep that allowance, FEEDBACK_GAP + (ETA_DESIGNED - bar).
 
 
 @functools.cache
@@ -148,9 +151,17 @@ def ceiling(vehicle: str, road: str, fast: bool = False, ramp_time: float = 0.2)
 
 
 @functools.cache
-def controller(vehicle: str, name: str, road: str, oracle: bool = False) -> Controller:
-    """One controller per vehicle, kind and design road (controllers are immutable)."""
-    return make_controller(name, oracle_design(vehicle) if oracle else design(vehicle), road=road)
+def controller(
+    vehicle: str, name: str, road: str, oracle: bool = False, brake: str = "mr"
+) -> Controller:
+    """One controller per vehicle, kind, design road and brake (controllers are immutable).
+
+    Each brake gets the same design procedure on its own actuator: a stop on the hydraulic
+    brake runs the controller designed for the hydraulic brake."""
+    d = oracle_design(vehicle) if oracle else design(vehicle)
+    if brake != d.brake:
+        d = dataclasses.replace(d, brake=brake)
+    return make_controller(name, d, road=road)
 
 
 def oracle_stop(vehicle: str, name: str, road: str) -> SimResult:
@@ -176,7 +187,7 @@ def stops(vehicle: str, name: str, roads: tuple[str, ...], **scen: Any) -> list[
     """One stop per road, controller built for that road; cached; two threads."""
     d = design(vehicle)
     todo = [r for r in roads if _key(vehicle, name, r, scen) not in _CACHE]
-    ctrls = {r: controller(vehicle, name, r) for r in todo}
+    ctrls = {r: controller(vehicle, name, r, brake=scen.get("brake", "mr")) for r in todo}
 
     def run(road: str) -> SimResult:
         return simulate_batch(d, ctrls[road], [dict(scen, road=road, speed=SPEED)], workers=1)[0]
@@ -253,7 +264,8 @@ def check_cell(vehicle: str, name: str, road: str, res: SimResult, ref: SimResul
     beats the physics); shorter than no ABS on a road with a friction peak; no lock once ABS
     engages; and the bar: met where the ceiling reaches it, else the ceiling is below it (no
     controller can reach the bar with this actuator) and the controller comes within
-    FEEDBACK_GAP of the ceiling.
+    ``FEEDBACK_GAP + (ETA_DESIGNED - bar)`` of the ceiling (0.03 for the designed
+    controllers, 0.13 for the baselines, whose bar is 0.10 lower).
     """
     m = res.metrics
     eta, top = m["efficiency"], ceiling(vehicle, road).efficiency
@@ -278,9 +290,11 @@ def check_cell(vehicle: str, name: str, road: str, res: SimResult, ref: SimResul
     else:
         # the physics limit: with this coil no controller can reach the bar here
         assert top < bar
-        assert eta >= top - FEEDBACK_GAP, (
-            f"{name} on {road}: {eta:.4f}, more than FEEDBACK_GAP = {FEEDBACK_GAP} below the "
-            f"actuator ceiling {top:.4f} (bar {bar} out of reach with this coil)"
+        gap = FEEDBACK_GAP + (ETA_DESIGNED - bar)
+        assert eta >= top - gap, (
+            f"{name} on {road}: {eta:.4f}, more than {gap:.2f} (FEEDBACK_GAP + the bar's "
+            f"allowance) below the actuator ceiling {top:.4f} (bar {bar} out of reach with "
+            "this coil)"
         )
 
 
@@ -340,8 +354,9 @@ def test_fast_actuator_matrix(vehicle: str, name: str) -> None:
         check_invariants(res)
         assert res.metrics["lock_time"] == 0.0, f"{name} on the fast actuator locks on {road}"
         assert eta <= top + CEILING_TOL
-        if name in DESIGNED:
-            assert eta >= top - FEEDBACK_GAP, f"{name} on {road}: fast {eta:.4f}, ceiling {top:.4f}"
+        bar = ETA_DESIGNED if name in DESIGNED else ETA_BASELINE
+        gap = FEEDBACK_GAP + (ETA_DESIGNED - bar)
+        assert eta >= top - gap, f"{name} on {road}: fast {eta:.4f}, ceiling {top:.4f}"
 
 
 @pytest.mark.parametrize("name", tuple(DESIGNED))

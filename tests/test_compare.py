@@ -6,6 +6,7 @@ keep this file fast; the full matrix lives in ``test_closed_loop.py``.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from types import SimpleNamespace
@@ -35,7 +36,10 @@ SPEED = 15.0  # [m/s]
 
 @pytest.fixture(scope="module")
 def bb_cmp(qc) -> BrakeComparison:
-    return compare_brakes(qc, "bang_bang", road="asphalt_wet", speed=SPEED, workers=2)
+    """The plain relay (the MATLAB ABS example's, ``lead=0``: no actuator compensation) on
+    both brakes: a probe of the actuators alone."""
+    return compare_brakes(qc, "bang_bang", road="asphalt_wet", speed=SPEED, workers=2,
+                          controller_options={"lead": 0.0})  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +139,8 @@ def test_first_slip_peak_without_overshoot_is_the_reach_time() -> None:
 
 
 def test_brake_comparison_equals_two_simulations(qc, bb_cmp) -> None:
-    c = make_controller("bang_bang", qc)
+    # the comparison designs the controller for each brake: on the hydraulic brake, for it
+    c = make_controller("bang_bang", dataclasses.replace(qc, brake="hydraulic"), lead=0.0)
     res = simulate(qc, c, road="asphalt_wet", speed=SPEED, brake="hydraulic")
     assert bb_cmp.hydraulic.stopping_distance == res.metrics["stopping_distance"]
     assert bb_cmp.hydraulic.slip_rms == res.metrics["slip_rms"]

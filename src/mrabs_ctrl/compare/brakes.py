@@ -11,6 +11,7 @@ slower actuator (small-signal lag 0.1-0.2 s against 20 ms + 10 ms).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -266,7 +267,11 @@ def compare_brakes(
     workers: int | None = None,
     **scenario: Any,
 ) -> BrakeComparison:
-    """Stop with the MR brake and with the hydraulic brake under the same controller.
+    """Stop with the MR brake and with the hydraulic brake under the same controller design.
+
+    A controller given by name is designed for each brake in turn (the same procedure on
+    each actuator: an actuator-aware design such as the SMC's inner loop or the relay's lead
+    takes the brake's own lag); a built :class:`Controller` runs on both as it is.
 
     Parameters
     ----------
@@ -274,8 +279,8 @@ def compare_brakes(
         Vehicle with both brake models per wheel (the design's own ``brake`` choice is
         overridden in turn).
     controller : Controller or str
-        A built controller, or a registry name built with
-        ``make_controller(name, design, road=road, **controller_options)``.
+        A built controller, or a registry name built per brake with
+        ``make_controller(name, design_with_that_brake, road=road, **controller_options)``.
     road : str or Road, optional
         Road at the start (default: the design's road).
     speed : float
@@ -299,10 +304,19 @@ def compare_brakes(
     """
     if "brake" in scenario:
         raise TypeError("compare_brakes runs both brakes; do not pass brake=")
-    ctrl = build_controller(design, controller, road, controller_options or {})
+    opts = controller_options or {}
+    ctrl = build_controller(dataclasses.replace(design, brake="mr"), controller, road, opts)
+    if isinstance(controller, Controller):
+        ctrl_h = ctrl  # a built controller runs on both brakes as it is
+    else:  # the same design procedure on each brake's own actuator
+        ctrl_h = build_controller(dataclasses.replace(design, brake="hydraulic"), controller,
+                                  road, opts)  # fmt: skip
     base = dict(scenario, road=road, speed=speed)
     runs = simulate_batch(
-        design, ctrl, [dict(base, brake="mr"), dict(base, brake="hydraulic")], workers=workers
+        design,
+        [ctrl, ctrl_h],
+        [dict(base, brake="mr"), dict(base, brake="hydraulic")],
+        workers=workers,
     )
     tc = {
         "coil": tuple(coil_time_constant(wb.mr) for wb in design.brakes),
