@@ -172,7 +172,9 @@ def design_mutant(draw: st.DrawFn, name: str) -> dict[str, Any]:
         if op == "delete":
             del parent[key]
         elif op == "nasty":
-            parent[key] = draw(st.sampled_from(NASTY))
+            # a copy: a later edit of the same mutant may write into a nasty {} or [], which
+            # must not change NASTY for the next test case (hypothesis replays the draws)
+            parent[key] = copy.deepcopy(draw(st.sampled_from(NASTY)))
         elif op == "float":
             parent[key] = draw(st.floats(allow_nan=True, allow_infinity=True))
         elif isinstance(value, (int, float)) and not isinstance(value, bool):

@@ -37,13 +37,11 @@ from ..design.check import DRAG_SPEED, check_design
 from ..design.params import Design, MRBrake, Wheel
 from ..errors import DesignError, InputError, MrabsError
 from ..magnetic.brake_model import (
-    brake_driver,
     brake_winding,
-    coil_dynamics,
     coil_model,
     coil_time_constant,
 )
-from ..magnetic.response import rise_time
+from ..magnetic.summary import brake_report
 from ..scenario import DEFAULT_SPEED, make_scenario
 from ..simulate import simulate_batch
 from ..tyre import get_road
@@ -121,7 +119,7 @@ SWEEP_QUANTITIES: dict[str, SweepQuantity] = {
 
 def _rise_time(mr: MRBrake) -> float:
     """10-90 % rise of the field current at full supply [s] (as ``mrabs info``)."""
-    return float(rise_time(coil_dynamics(mr), brake_driver(mr)))
+    return float(brake_report(mr).rise_time)
 
 
 BRAKE_NUMBERS: dict[str, tuple[str, Callable[[MRBrake, Wheel], float]]] = {
@@ -407,7 +405,8 @@ def actuator_sweep(
     jobs: list[tuple[Design, list[Controller | str], str] | None] = [
         None if isinstance(d, DesignError) else (d, _designed(names, d, rd), "mr") for d in modified
     ]
-    jobs.append((design, _designed(names, design, rd), "hydraulic"))
+    hyd = replace(design, brake="hydraulic")  # designed for its own brake
+    jobs.append((hyd, _designed(names, hyd, rd), "hydraulic"))
 
     def run(job: tuple[Design, list[Controller | str], str] | None) -> list[Any]:
         if job is None:
