@@ -16,7 +16,8 @@ from mrabs_ctrl import make_controller, simulate
 from mrabs_ctrl.controllers import smc
 from mrabs_ctrl.controllers.actuator import actuator_time
 from mrabs_ctrl.controllers.defaults import SAMPLE_TIME
-from mrabs_ctrl.controllers.smc.kernel import G_K, G_LAMI, G_WB
+from mrabs_ctrl.controllers.smc.kernel import G_K, G_KD, G_LAMI, G_WB
+from mrabs_ctrl.controllers.smc.record import gains_row, in_layer_controller
 from mrabs_ctrl.controllers.torque_map import current_for_torque, field_torque_at
 from mrabs_ctrl.design import G
 from mrabs_ctrl.linear import linearize
@@ -48,7 +49,8 @@ def _worst_reaching(qc, rec, gains, v, e_abs=None):
 
     The box: mu in mu_hat (1 +- 0.3), Fz in Fz_hat (1 +- 0.3), the error on either side just
     outside the layer (``|sigma| = c |e| = 1.01 Phi``) and at ``|e| = 1``; the wheel written out
-    from the quarter car's equations, ``dsigma/dt = T_tyre - T - (J/R) d e``."""
+    from the quarter car's equations, ``dsigma/dt = T_tyre - T - (J/R) d e``, with the law's
+    slip-rate term on the true rate ``c de/dt = T_tyre - T`` (solved for ``T``)."""
     lam_r = 0.9 * get_road("asphalt_dry").peak_slip
     mu_hat = float(get_road("asphalt_dry").mu(lam_r))
     wheel = qc.vehicle.wheels[0]
@@ -60,10 +62,13 @@ def _worst_reaching(qc, rec, gains, v, e_abs=None):
     for f_mu, f_fz, e_size, side in itertools.product((0.7, 1.3), (0.7, 1.3), sizes, (-1, 1)):
         e = side * e_size
         assert c * abs(e) >= phi  # outside the layer
-        t_cmd = smc.smc_torque(gains, lam_r - e, e, 0.0, v)
+        t_0 = smc.smc_torque(gains, lam_r - e, e, 0.0, v, 0.0)
         mu, fz = f_mu * mu_hat, f_fz * rec.wheel_load[0]
         d = mu * fz / m  # the quarter car's true deceleration
         t_tyre = r * fz * mu + (j / r) * (1.0 - lam_r) * d
+        # T = T_0 + k_d c de/dt with c de/dt = T_tyre - T (linear in the rate: T_0 + k_d x)
+        k_rate = smc.smc_torque(gains, lam_r - e, e, 0.0, v, 1.0 / c) - t_0  # k_d [N m per N m]
+        t_cmd = (t_0 + k_rate * t_tyre) / (1.0 + k_rate)
         sigma, s_dot = c * e, t_tyre - t_cmd - (j / r) * d * e
         worst = max(worst, sigma * s_dot + rec.eta * abs(sigma))
     return worst
@@ -80,15 +85,17 @@ def test_switching_gain_is_no_larger_than_the_box_needs(qc, ctl, rec):
     """The switching gain is the reaching condition's. The bound takes no credit for the
     law's ``c lam_i e`` term (it helps, ``-c^2 lam_i e^2``), so it is checked without it
     (``lam_i = 0``); just outside the layer (``|e|`` small) the bound's allowance for the
-    ``(J/R) d e`` term, ``(1 + rho)(J/R) g mu_hat* (1 - |e|)``, is unused: 2 eta more than
-    that taken off ``K`` and the condition fails on the box."""
+    ``(J/R) d e`` term, ``(1 + k_d)(1 + rho)(J/R) g mu_hat* (1 - |e|)``, is unused: 2 (1 + k_d)
+    eta more than that taken off ``K`` and the condition fails on the box."""
     g = np.array(ctl.gains[0])
     assert g[G_K] == rec.switching_gain[0]
+    assert g[G_KD] == rec.slip_rate_gain > 0.0
+    kd1 = 1.0 + rec.slip_rate_gain
     g[G_LAMI] = 0.0
     wheel = qc.vehicle.wheels[0]
-    allowance = (1.0 + rec.rho) * (wheel.effective_inertia / wheel.radius) * G
+    allowance = kd1 * (1.0 + rec.rho) * (wheel.effective_inertia / wheel.radius) * G
     allowance *= get_road("asphalt_dry").peak_mu
-    g[G_K] -= 2.0 * rec.eta + allowance
+    g[G_K] -= 2.0 * kd1 * rec.eta + allowance
     v = 27.0
     e_abs = 1.01 * (g[G_K] / g[G_WB]) * wheel.radius / (wheel.effective_inertia * v)
     assert _worst_reaching(qc, rec, g, v, e_abs) > 0.0
@@ -135,28 +142,75 @@ def test_current_gain_quickens_every_actuator_to_the_same_lag(qc, mc, rec):
     assert smc.current_gain_for(0.1 * dt, dt) == smc.DEFAULT_CURRENT_GAIN
 
 
-def test_in_layer_poles_are_where_the_derivation_puts_them(qc, rec):
-    """Closed-loop poles of the in-layer law on the linear slip model (coil lag at the
-    operating current, the inner current loop, the Padé ZOH delay) against the derivation's
-    cubic ``tau_q s^3 + (1 + a tau_q) s^2 + (a + lam_i + w_b) s + w_b lam_i`` with ``a`` and
-    ``tau_q`` read off the same model: the integral pole within 2 %, the S-loop pair within
-    20 % (the half-sample delay the cubic leaves out), and its damping near 1/sqrt(2)."""
-    poles = control.poles(control.feedback(rec.loop(qc), 1))
-    assert np.all(poles.real < 0.0)
+def _loop_poles(qc, rec, tau=None):
+    """Slowest closed-loop poles of the in-layer law on the linear slip model (the inner
+    current loop, the Padé ZOH delay), the coil's lag at the operating current or ``tau``
+    [s]; and the model's ``a`` [1/s] and lag [s]."""
     pl = wheel_plant(
         qc, 0, speed=rec.speed, slip=rec.slip_ref[0], road=rec.road, delay=0.5 * SAMPLE_TIME
     )
-    a_mat = np.asarray(pl.model.plant.A)
-    a, tau = -a_mat[0, 0], -1.0 / a_mat[1, 1]
+    ss = pl.model.plant
+    a_mat, b_mat = np.array(ss.A), np.array(ss.B)
+    tau_m = -1.0 / a_mat[1, 1]  # state "i": tau di/dt = i_cmd(delayed) - i
+    if tau is not None:
+        a_mat[1, :] *= tau_m / tau
+        b_mat[1, :] *= tau_m / tau
+    c_i = np.zeros((1, a_mat.shape[0]))
+    c_i[0, 1] = 1.0
+    k_c = rec.current_gain
+    inner = control.ss(a_mat - k_c * b_mat @ c_i, (1.0 + k_c) * b_mat, np.asarray(ss.C)[:1], 0.0)
+    row = gains_row(qc, 0, get_road(rec.road), rec)
+    c = in_layer_controller(row, rec.slip_ref[0], rec.speed)
+    poles = control.poles(control.feedback(c * control.tf(inner) / pl.brake_gain, 1))
+    return poles[np.argsort(np.abs(poles))], -a_mat[0, 0], tau_m if tau is None else tau
+
+
+def test_in_layer_triple_pole(qc):
+    """The design's ``k_d = 1/2``, ``w_b = 1/(2 tau_q)``, ``lam_i = 1/(4 tau_q)`` make the
+    cubic ``tau_q s^3 + (1 + k_d) s^2 + (lam_i + w_b) s + w_b lam_i`` equal to
+    ``tau_q (s + 1/(2 tau_q))^3``; and on the linear slip model with the design's lag (the
+    coil row of the model set to ``actuator_time``), the ideal rate (``w_f`` = 1e7 1/s) and
+    the ZOH delay, the three slowest poles are real, lie within a factor 2 of
+    ``-1/(2 tau_q)`` (the tyre's ``a`` and the delay split a triple root as their cube
+    root), and their geometric mean is ``1/(2 tau_q)`` within 10 % (the cubic's constant
+    term ``w_b lam_i / tau_q = p^3`` does not depend on ``a``)."""
+    rec = smc.design_smc(qc, rate_filter=1e7)
+    tau = actuator_time(qc, 0)
     tau_q = tau / (1.0 + rec.current_gain)
-    wb, li = rec.bandwidth[0], rec.lam_i[0]
-    cubic = np.roots([tau_q, 1.0 + a * tau_q, a + li + wb, wb * li])
-    slow = poles[np.argsort(np.abs(poles))][:3]  # the Padé poles are two decades faster
-    real_c, real_p = cubic[np.isreal(cubic)].real, slow[np.abs(slow.imag) < 1e-9].real
-    assert real_p == pytest.approx(real_c, rel=0.02)
-    pair_c, pair_p = cubic[cubic.imag > 0][0], slow[slow.imag > 0][0]
-    assert abs(pair_p) == pytest.approx(abs(pair_c), rel=0.2)
-    assert 0.5 < -pair_p.real / abs(pair_p) < 0.9
+    p = 1.0 / (2.0 * tau_q)
+    wb, li, kd = rec.bandwidth[0], rec.lam_i[0], rec.slip_rate_gain
+    np.testing.assert_allclose(
+        [tau_q, 1.0 + kd, li + wb, wb * li], tau_q * np.poly([-p, -p, -p]), rtol=1e-12
+    )
+    poles, _, _ = _loop_poles(qc, rec, tau)
+    slow = poles[:3]
+    assert np.all(np.abs(slow.imag) < 1e-6 * np.abs(slow))
+    assert np.all((-slow.real > 0.5 * p) & (-slow.real < 2.0 * p))
+    assert np.prod(-slow.real) ** (1.0 / 3.0) == pytest.approx(p, rel=0.1)
+
+
+def test_in_layer_poles_are_where_the_derivation_puts_them(qc, rec):
+    """Closed-loop poles of the in-layer law on the linear slip model (coil lag at the
+    operating current, the inner current loop, the slip-rate filter, the Padé ZOH delay)
+    against the derivation's quartic ``(tau_q s^3 + (1 + a tau_q) s^2 + a s)(s/w_f + 1) +
+    k_d s^2 + (s/w_f + 1)((lam_i + w_b) s + w_b lam_i)`` with ``a`` and ``tau_q`` read off
+    the same model: the slow pair within 2 %, the fast pair within 20 % (the half-sample
+    delay the quartic leaves out)."""
+    poles, a, tau = _loop_poles(qc, rec)
+    assert np.all(poles.real < 0.0)
+    tau_q = tau / (1.0 + rec.current_gain)
+    wb, li, kd, wf = rec.bandwidth[0], rec.lam_i[0], rec.slip_rate_gain, rec.rate_filter[0]
+    assert li == pytest.approx(wb / 2.0) and wf == pytest.approx(smc.RATE_FILTER * wb)
+    quartic = np.polyadd(
+        np.polymul([1.0 / wf, 1.0], [tau_q, 1.0 + a * tau_q, a, 0.0]),
+        np.polyadd(np.polymul([1.0 / wf, 1.0], [0.0, li + wb, wb * li]), [kd, 0.0, 0.0]),
+    )
+    roots = np.roots(quartic)
+    roots = roots[np.argsort(np.abs(roots))]
+    slow = poles[:4]  # the Padé poles are a decade faster
+    for k in (0, 2):
+        pc, pp = roots[k], slow[k]
+        assert abs(pp - pc) <= (0.02 if k == 0 else 0.2) * abs(pc), (pp, pc)
 
 
 def test_mu_jump_on_a_tuning_road_settles(qc):

@@ -33,8 +33,10 @@ from .record import SMCDesign, gains_row, in_layer_controller, inner_loop_plant,
 __all__ = [
     "DEFAULT_CURRENT_GAIN",
     "DEFAULT_ETA",
+    "DEFAULT_SLIP_RATE_GAIN",
     "DEFAULT_UNCERTAINTY",
     "QUICK_SAMPLES",
+    "RATE_FILTER",
     "current_gain_for",
     "design_smc",
     "smc_controller",
@@ -57,6 +59,20 @@ on a tuning set (quarter car and motorcycle at 60 and 80 km/h on concrete_dry,
 cobblestone_dry, magic_formula_dry, matlab_abs_table; mu-jumps concrete_dry <->
 cobblestone_wet and concrete_dry <-> a 0.7 x concrete_dry road at 10 m/s): 5 settles the
 upward jumps 1.5-2x faster at the same efficiency."""
+
+
+DEFAULT_SLIP_RATE_GAIN = 0.5
+"""Slip-rate gain ``k_d`` [-] of the law's ``k_d (J v / R) de/dt``: with ``w_b = 1/(2 tau_q)``
+and ``lam_i = 1/(4 tau_q)`` it puts the in-layer loop's three poles together at
+``-1/(2 tau_q)`` (:mod:`mrabs_ctrl.controllers.smc`, derived, not tuned)."""
+RATE_FILTER = 4.0
+"""Bandwidth of the slip-rate filter as a multiple of ``w_b`` [-]: ``w_f = 4 w_b = 2 / tau_q``,
+two octaves above the loop's poles at ``w_b`` and, at ``tau_q = 5 dt``, ``w_f dt = 0.4``:
+inside the sampled-data rule ``omega dt = 0.1 ... 0.6`` (Astrom & Wittenmark,
+*Computer-Controlled Systems*, 3rd ed., 1997, ch. 7), so the filter also takes the
+encoder's quantisation steps off the difference. Its pole splits the in-layer triple pole
+into ``(-0.63 +- 0.27j) w_b`` and ``(-2.37 +- 1.72j) w_b`` (``a = 0``; the quartic in
+:mod:`mrabs_ctrl.controllers.smc`). Not tuned: taken from the sampled-data rule."""
 
 
 def current_gain_for(tau: float, sample_time: float, least: float = DEFAULT_CURRENT_GAIN) -> float:
@@ -95,8 +111,10 @@ def switching_gain(
     radius: float,
     inertia: float,
     eta: float,
+    slip_rate_gain: float = 0.0,
 ) -> float:
-    """``K = rho mu* R Fz + (1 + 2 rho)(J/R) g mu* + eta`` [N m] (module docstring).
+    """``K = rho mu* R Fz + (rho + (1 + k_d)(1 + rho))(J/R) g mu* + (1 + k_d) eta`` [N m]
+    (module docstring; ``k_d = 0``: ``rho mu* R Fz + (1 + 2 rho)(J/R) g mu* + eta``).
 
     Parameters
     ----------
@@ -110,12 +128,20 @@ def switching_gain(
         ``R`` [m], ``J`` [kg m^2].
     eta : float
         Reaching margin [N m].
+    slip_rate_gain : float
+        ``k_d`` [-] of the law's slip-rate term.
+
+    Returns
+    -------
+    float
+        ``K`` [N m].
     """
     rho = (1.0 + uncertainty) ** 2 - 1.0
+    kd1 = 1.0 + slip_rate_gain
     return (
         rho * peak_mu * radius * wheel_load
-        + (1.0 + 2.0 * rho) * (inertia / radius) * G * peak_mu
-        + eta
+        + (rho + kd1 * (1.0 + rho)) * (inertia / radius) * G * peak_mu
+        + kd1 * eta
     )
 
 
@@ -131,6 +157,8 @@ def design_smc(
     integral: float | None = None,
     engage: float = DEFAULT_ENGAGE,
     current_gain: float | None = None,
+    slip_rate_gain: float = DEFAULT_SLIP_RATE_GAIN,
+    rate_filter: float | None = None,
     sample_time: float = SAMPLE_TIME,
     delay_order: int = DELAY_ORDER,
 ) -> SMCDesign:
@@ -153,12 +181,16 @@ def design_smc(
         Boundary-layer bandwidth ``w_b`` [1/s] (default ``(1 + K_c) / (2 tau)`` per wheel,
         ``tau`` the wheel's actuator lag: half the quickened actuator's corner).
     integral : float, optional
-        ``lam_i`` [1/s] (default ``w_b / 3``).
+        ``lam_i`` [1/s] (default ``w_b / 2``: with ``k_d = 1/2`` the triple pole).
     engage : float
         Engagement threshold as a fraction of the slip reference [-], in [0, 1].
     current_gain : float, optional
         Inner current-loop gain ``K_c`` [-], >= 0 (default :func:`current_gain_for` the
         slowest wheel's actuator lag, :func:`~mrabs_ctrl.controllers.actuator.actuator_time`).
+    slip_rate_gain : float
+        ``k_d`` [-], >= 0, of the slip-rate term ``k_d (J v / R) de/dt`` (default 1/2).
+    rate_filter : float, optional
+        Slip-rate filter bandwidth ``w_f`` [1/s] (default :data:`RATE_FILTER` ``x w_b``).
     sample_time : float
         Sample time [s] (loop delay ``dt/2`` in the margins).
     delay_order : int
@@ -178,7 +210,10 @@ def design_smc(
         "eta": (eta, eta > 0),
         "engage": (engage, 0 <= engage <= 1),
         "sample_time": (sample_time, sample_time > 0),
+        "slip_rate_gain": (slip_rate_gain, slip_rate_gain >= 0),
     }
+    if rate_filter is not None:
+        checks["rate_filter"] = (rate_filter, rate_filter > 0)
     if bandwidth is not None:
         checks["bandwidth"] = (bandwidth, bandwidth > 0)
     if current_gain is not None:
@@ -192,12 +227,13 @@ def design_smc(
     taus = [actuator_time(design, w) for w in range(n)]
     if current_gain is None:
         current_gain = current_gain_for(max(taus), sample_time)
-    wb, li, fz, plants = [], [], [], []
+    wb, li, wf, fz, plants = [], [], [], [], []
     for w in range(n):
         tau = taus[w] / (1.0 + current_gain)
         b = 1.0 / (2.0 * tau) if bandwidth is None else float(bandwidth)
         wb.append(b)
-        li.append(b / 3.0 if integral is None else float(integral))
+        li.append(b / 2.0 if integral is None else float(integral))
+        wf.append(RATE_FILTER * b if rate_filter is None else float(rate_filter))
         pl = wheel_plant(
             design,
             w,
@@ -219,6 +255,7 @@ def design_smc(
             radius=wh.radius,
             inertia=wh.effective_inertia,
             eta=eta,
+            slip_rate_gain=slip_rate_gain,
         )
         ks.append(k)
         phis.append(k / wb[w])
@@ -237,6 +274,8 @@ def design_smc(
         boundary_layer=tuple(phis),
         engage=float(engage),
         current_gain=float(current_gain),
+        slip_rate_gain=float(slip_rate_gain),
+        rate_filter=tuple(wf),
         margins=(),
     )
     margins = []

@@ -31,12 +31,14 @@ from .kernel import (
     G_J,
     G_K,
     G_KC,
+    G_KD,
     G_LAMI,
     G_R,
     G_RMODEL,
     G_RP,
     G_VFLOOR,
     G_WB,
+    G_WF,
     N_GAINS,
     N_ROADP,
     N_STATE,
@@ -80,6 +82,10 @@ class SMCDesign(DesignRecord):
     current_gain : float
         Inner current-loop gain ``K_c`` [-] (derived from the actuator's lag:
         :func:`~mrabs_ctrl.controllers.smc.design.current_gain_for`).
+    slip_rate_gain : float
+        ``k_d`` [-]: the law's slip-rate term ``k_d (J v / R) de/dt`` [N m].
+    rate_filter : tuple of float
+        Bandwidth ``w_f`` [1/s] of the first-order filter on the slip's difference.
     margins : tuple of Margins
         Of the in-layer linearisation ``C_smc(s) P_T(s)`` at the design point.
     """
@@ -91,6 +97,7 @@ class SMCDesign(DesignRecord):
         "eta": Key("reaching margin S dS/dt <= -eta |S| [N m]", bounds="> 0"),
         "engage": Key("engage at this fraction of slip_ref [-]", bounds="in [0, 1]"),
         "current_gain": Key("inner current-loop gain K_c [-]", bounds=">= 0"),
+        "slip_rate_gain": Key("slip-rate gain k_d of k_d (J v/R) de/dt [-]", bounds=">= 0"),
     }
     WHEEL: ClassVar[dict[str, Key]] = {
         "slip_ref": Key("design slip reference [-]", bounds="in (0, 1)"),
@@ -99,6 +106,7 @@ class SMCDesign(DesignRecord):
         "wheel_load": Key("nominal wheel load Fz_hat [N]", bounds=">= 0"),
         "switching_gain": Key("switching gain K [N m]", bounds="> 0"),
         "boundary_layer": Key("boundary layer Phi = K / w_b [N m s]", bounds="> 0"),
+        "rate_filter": Key("slip-rate filter bandwidth w_f [1/s]", bounds="> 0"),
     }
     REPORTS: ClassVar = {"margins": MARGIN_REPORT}
 
@@ -116,6 +124,8 @@ class SMCDesign(DesignRecord):
     boundary_layer: tuple[float, ...]
     engage: float
     current_gain: float
+    slip_rate_gain: float
+    rate_filter: tuple[float, ...]
     margins: tuple[Margins, ...]
 
     def loop(
@@ -181,16 +191,20 @@ def gains_row(design: Design, w: int, rd: Road, rec: SMCDesign) -> np.ndarray:
     row[G_VFLOOR] = V_FLOOR
     row[G_RMODEL] = rd.model
     row[G_KC] = rec.current_gain
+    row[G_KD] = rec.slip_rate_gain
+    row[G_WF] = rec.rate_filter[w]
     row[G_RP : G_RP + rd.params.size] = rd.params
     row[G_BP:] = brake_row(design, w)
     return row
 
 
 def in_layer_controller(row: np.ndarray, lam0: float, v0: float) -> Any:
-    """Linearisation of the law inside the boundary layer: ``C(s) = K_P + K_I / s`` on ``e``.
+    """Linearisation of the law inside the boundary layer on ``e``:
+    ``C(s) = K_P + K_I / s + K_D s / (s / w_f + 1)``.
 
-    ``dT = (dT/de) de + (dT/dI) dI`` with ``dI/dt = (J/R) lam_i v0 e``, so ``K_P = dT/de``
-    [N m] and ``K_I = (J/R) lam_i v0 dT/dI`` [N m/s], by central differences of
+    ``dT = (dT/de) de + (dT/dI) dI + (dT/dr) dr`` with ``dI/dt = (J/R) lam_i v0 e`` and the
+    filtered rate ``r = s e / (s / w_f + 1)``, so ``K_P = dT/de`` [N m], ``K_I = (J/R) lam_i
+    v0 dT/dI`` [N m/s] and ``K_D = dT/dr`` [N m s], by central differences of
     :func:`smc_torque` about ``S = 0`` at the reference ``lam0`` (the feedforward is constant
     there).
     """
@@ -199,14 +213,15 @@ def in_layer_controller(row: np.ndarray, lam0: float, v0: float) -> Any:
     i0 = 0.0
     hi = h * c
 
-    def torque(e: float, integ: float) -> float:
-        return float(smc_torque(row, lam0 - e, e, integ, v0))
+    def torque(e: float, integ: float, rate: float = 0.0) -> float:
+        return float(smc_torque(row, lam0 - e, e, integ, v0, rate))
 
     kp = (torque(h, i0) - torque(-h, i0)) / (2.0 * h)
     d_i = (torque(0.0, i0 + hi) - torque(0.0, i0 - hi)) / (2.0 * hi)
     ki = (row[G_J] / row[G_R]) * row[G_LAMI] * v0 * d_i
+    kd = (torque(0.0, i0, h) - torque(0.0, i0, -h)) / (2.0 * h)
     s = control.tf("s")
-    return kp + ki / s
+    return kp + ki / s + kd * s / (s / row[G_WF] + 1.0)
 
 
 def inner_loop_plant(plant: Any, current_gain: float) -> Any:
