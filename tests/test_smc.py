@@ -254,6 +254,26 @@ def test_bumpless_engagement(ctl):
     assert st[0, smc.S_STARTED] == 1.0
 
 
+def test_slip_rate_filter_follows_a_slip_ramp_and_resets(ctl):
+    """The rate state is the first-order filter ``w_f`` of the slip's backward difference:
+    on a slip ramp ``lam = lam_0 + k h t`` it settles to ``de/dt = -k h`` (a ramp through
+    ``1 / (s / w_f + 1)`` lags but keeps its slope), after the filter's ``n`` steps it has
+    ``1 - (1 + w_f dt)^(-n)`` of it (backward Euler), and ``M_FIRST`` starts it at zero."""
+    w_f = ctl.info["wheels"]["wheel"]["rate_filter"]
+    _, st = ctl.step(ctl.init(), meas(0.14, first=1.0))
+    assert st[0, smc.S_RATE] == 0.0
+    rate, n = 0.5, 20  # slip rising at 0.5 1/s
+    for k in range(1, n + 1):
+        _, st = ctl.step(st, meas(0.14 + rate * k * DT, current=2.0))
+    expected = -rate * (1.0 - (1.0 + w_f * DT) ** (-n))
+    assert st[0, smc.S_RATE] == pytest.approx(expected, rel=1e-9)
+    for k in range(n + 1, 20 * n):
+        _, st = ctl.step(st, meas(0.14 + rate * k * DT, current=2.0))
+    assert st[0, smc.S_RATE] == pytest.approx(-rate, rel=1e-6)
+    _, st = ctl.step(st, meas(0.14, first=1.0))
+    assert st[0, smc.S_RATE] == 0.0 and st[0, smc.S_LAMLAST] == 0.14
+
+
 def test_inner_current_loop(ctl):
     bp_row = ctl.gains[0, smc.G_BP :]
     _, st = ctl.step(ctl.init(), meas(0.15, current=2.0, first=1.0))
