@@ -92,9 +92,13 @@ Matching ``tau_q (s + p)^3`` (``a`` small against ``1/tau_q``): ``1 + k_d = 3 p 
 ``lam_i + w_b = 3 p^2 tau_q``, ``w_b lam_i = p^3 tau_q``. Keeping the layer at half the
 quickened corner, ``w_b = p = 1 / (2 tau_q)`` (100 rad/s at ``dt`` = 1 ms), gives
 ``lam_i = p / 2 = 1 / (4 tau_q)`` and ``k_d = 3/2 - 1 = 1/2``: the three poles together at
-``-1 / (2 tau_q)``, no overshoot of the linear loop, as fast as the quickened actuator lets
-a real triple pole be. (Without the rate term, ``k_d = 0``, the damping of the ``S`` pair
-was ``1 / sqrt(2)`` at best, ``lam_i = w_b / 3``.) The rate ``de/dt`` is the backward
+``-1 / (2 tau_q)``, no overshoot of the linear loop. The rate term is what the relative
+degree two asks for: with the lag between command and torque, a surface in ``e`` alone
+reacts to the slip only once the error has built up, one in ``e`` and ``de/dt`` before.
+(Without it, ``k_d = 0``, the pair of the ``S`` loop had the damping ``1 / sqrt(2)`` at
+best, with ``lam_i = w_b / 3``.) ``tau_q`` is the design's, from the coil's lag at
+``i_max / 2``; at another operating current the lag differs (its incremental inductance)
+and the poles move apart (tests/test_smc.py checks both). The rate ``de/dt`` is the backward
 difference of the measured slip through a first-order filter of bandwidth ``w_f = 4 w_b``
 (:data:`~.design.RATE_FILTER`): in the loop it is ``s / (s / w_f + 1)`` and the cubic
 becomes the quartic ::
