@@ -101,7 +101,8 @@ def _text(rec: Any) -> str:
     if kind == "smc":
         lines.append(
             f"  uncertainty +-{100 * d['uncertainty']:.0f} % on mu and Fz (rho = {d['rho']:.3f}), "
-            f"eta = {d['eta']:g} N m, inner current-loop gain {d['current_gain']:g}"
+            f"eta = {d['eta']:g} N m, inner current-loop gain {d['current_gain']:g}, "
+            f"slip-rate gain {d['slip_rate_gain']:g}"
         )
     if kind == "fuzzy":
         lines.append("  rule table (rows e = NB..PB, columns de = NB..PB):")
@@ -114,8 +115,17 @@ def _text(rec: Any) -> str:
             ("wheel_load", "N"),
             ("switching_gain", "N m"),
             ("boundary_layer", "N m s"),
+            ("rate_filter", "1/s"),
         ],
-        "fuzzy": [("ke", "1/slip"), ("kde", "s/slip"), ("ku", "A/s"), ("k_p", "A"), ("k_i", "A/s")],
+        "fuzzy": [
+            ("crossover", "rad/s"),
+            ("ke", "1/slip"),
+            ("kde", "s/slip"),
+            ("ku", "A/s"),
+            ("k_p", "A"),
+            ("k_i", "A/s"),
+            ("lead_time", "s"),
+        ],
     }[kind]
     for wname, wd in d["wheels"].items():
         gains = ", ".join(f"{k} = {_fmt(wd[k])} {u}" for k, u in keys)
