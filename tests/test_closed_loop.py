@@ -333,9 +333,8 @@ def test_baseline_matrix(vehicle: str, name: str) -> None:
         check_cell(vehicle, name, road, res, ref, ETA_BASELINE)
 
 
-@pytest.mark.parametrize(
-    "vehicle, name", matrix_params((*DESIGNED, *BASELINES), slow=("motorcycle",))
-)
+@pytest.mark.slow  # the fast-oracle designs (the PID's crossover search, ~10 s a vehicle)
+@pytest.mark.parametrize("vehicle, name", matrix_params((*DESIGNED, *BASELINES)))
 def test_fast_actuator_matrix(vehicle: str, name: str) -> None:
     """The measurement behind FEEDBACK_GAP: the ABS controllers, same design procedure, on
     the fast oracle (same torque limit, tau < 1 ms). Invariants, no lock, at most the fast

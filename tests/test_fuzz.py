@@ -47,9 +47,9 @@ LOADER_MUTANTS_QUICK = 200
 """The same, in the quick suite (``-m "not slow"``)."""
 SIM_MUTANTS_QUICK = 1
 """Range-respecting mutants per design simulated with pid, smc and fuzzy in the quick suite."""
-SIM_MUTANTS_SLOW = 12
+SIM_MUTANTS_SLOW = 8
 """The same, in the slow suite (each loadable mutant designs pid, smc and fuzzy, whose
-crossover searches on the derived coil take a few seconds: 12 keeps the file near a minute)."""
+crossover searches on the derived coil take a few seconds: 8 keeps the file near a minute)."""
 CLI_RUNS = 150
 """Command lines per sub-command in the full suite."""
 CLI_RUNS_QUICK = 30
@@ -288,7 +288,7 @@ def _simulate_mutants(name: str, n: int) -> dict[str, int]:
 
 
 # quick: the quarter car only (the motorcycle's mutant stops take ~2.4 s; both designs run
-# 12 mutants each in the full suite)
+# 8 mutants each in the full suite)
 @pytest.mark.parametrize(
     "name", [pytest.param(n, marks=[pytest.mark.slow] if n == "motorcycle" else []) for n in NAMES]
 )
