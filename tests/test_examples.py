@@ -183,8 +183,9 @@ def check_tune_pid(out: str, qc, mc) -> None:
     assert n == 64 and PM_MIN <= w_pm <= pm and GM_MIN_DB <= w_gm <= gm_db and 5.0 <= v <= 40.0
     assert 0.0 < lam <= road.peak_slip + 5e-4
     rise_lin, rise_nl = grab(r"rise time: linear {n} ms, simulator {n} ms", out)
-    # at the searched crossover the sampled loop on the saturating bridge rises slower than
-    # the linear model predicts (open: tests/test_pid.py's strict xfail has the numbers)
+    # the example's step drives the command into i_max (dry asphalt leaves 5 % torque in
+    # hand), and saturation can only slow the rise (tests/test_pid.py: where the command
+    # stays linear the two agree within 20 %)
     assert rise_nl >= 0.8 * rise_lin > 0.0
     stops = {}
     for name in ("no ABS", "PID"):
