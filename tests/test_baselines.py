@@ -13,6 +13,7 @@ import pytest
 
 from conftest import meas as _meas
 from mrabs_ctrl import make_controller, simulate
+from mrabs_ctrl.compare import fast_actuator
 from mrabs_ctrl.controllers.actuator import actuator_time
 from mrabs_ctrl.controllers.baselines import (
     PHASES,
@@ -137,19 +138,7 @@ def test_bang_bang_lead_switches_on_the_predicted_slip(qc) -> None:
 
 def test_bang_bang_lead_vanishes_on_a_fast_actuator(qc) -> None:
     """tau_a -> 0: the lead relay is the plain relay, command for command."""
-    import dataclasses
-
-    from mrabs_ctrl.design import check_design
-    from mrabs_ctrl.design.params import CoilOverride
-
-    wb = qc.brakes[0]
-    mr = dataclasses.replace(
-        wb.mr,
-        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-        override=CoilOverride(inductance=2e-4, alpha=None),
-    )
-    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=mr),)))
+    fast = fast_actuator(qc)
     tau = actuator_time(fast, 0)
     assert tau < 1e-3
     # slips on a 0.01 grid offset 0.005 from the reference, steps of at most one grid point
@@ -175,21 +164,7 @@ def test_bang_bang_lead_prevents_the_lock_the_coil_lag_causes(mc) -> None:
     reference and the lagging coil carries a wheel into lock; on the fast actuator of the
     same torque the plain relay does not lock (the lag is the cause), and with the lead
     (tau_a read from the design) the slow coil does not lock either."""
-    import dataclasses
-
-    from mrabs_ctrl.design import check_design
-    from mrabs_ctrl.design.params import CoilOverride
-
-    brakes = []
-    for wb in mc.brakes:
-        mr = dataclasses.replace(
-            wb.mr,
-            driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-            magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-            override=CoilOverride(inductance=2e-4, alpha=None),
-        )
-        brakes.append(dataclasses.replace(wb, mr=mr))
-    fast = check_design(dataclasses.replace(mc, brakes=tuple(brakes)))
+    fast = fast_actuator(mc)
     kw = dict(road="concrete_dry", speed=20.0)
     plain_fast = simulate(fast, bang_bang_controller(fast, lead=0.0), **kw).metrics
     plain = simulate(mc, bang_bang_controller(mc, lead=0.0), **kw).metrics
@@ -437,19 +412,7 @@ def test_rule_based_actuator_model_prevents_the_lock_the_coil_lag_causes(qc) -> 
     too late and the wheel locks. On the fast actuator of the same torque the same cycle
     does not lock (the lag is the cause); with the actuator model, the speed-scaled
     divergence threshold and the phase-4 hold (the defaults) the coil does not lock."""
-    import dataclasses
-
-    from mrabs_ctrl.design import check_design
-    from mrabs_ctrl.design.params import CoilOverride
-
-    wb = qc.brakes[0]
-    mr = dataclasses.replace(
-        wb.mr,
-        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-        override=CoilOverride(inductance=2e-4, alpha=None),
-    )
-    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=mr),)))
+    fast = fast_actuator(qc)
     old = dict(INSTANT, speed_drop=0.5, speed_drop_fraction=0.03, reapply_step=0.6)
     kw = dict(road="snow", speed=20.0)
     none = simulate(qc, "none", **kw).metrics
@@ -472,19 +435,11 @@ def test_rule_based_rates_scale_with_the_actuator(qc) -> None:
     HOLD * tau_a, tau_a read from the design; a near-instant actuator is held at the floor."""
     import dataclasses
 
-    from mrabs_ctrl.design import check_design
-    from mrabs_ctrl.design.params import CoilOverride
-
     i_max = qc.brakes[0].mr.driver.i_max
     hyd = dataclasses.replace(qc, brake="hydraulic")
     wb = qc.brakes[0]
-    fast_mr = dataclasses.replace(
-        wb.mr,
-        driver=dataclasses.replace(wb.mr.driver, kind="ideal_current"),
-        magnetic=dataclasses.replace(wb.mr.magnetic, eddy="none"),
-        override=CoilOverride(inductance=2e-4, alpha=None),
-    )
-    fast = check_design(dataclasses.replace(qc, brakes=(dataclasses.replace(wb, mr=fast_mr),)))
+    fast = fast_actuator(qc)
+    fast_mr = fast.brakes[0].mr
     taus = {
         "mr": coil_time_constant(wb.mr),
         "hydraulic": wb.hydraulic.lag + wb.hydraulic.delay,
