@@ -174,7 +174,7 @@ def test_work_and_memory_are_estimated_before_the_run():
     scen = make_scenario(qc)
     steps, samples, memory = estimate_work(qc, scen)
     assert steps == int(scen.t_max / 1e-4) + 1 and samples == int(scen.t_max / 1e-3) + 2
-    assert memory == 3 * (samples + 2) * (8 + 8) * 8
+    assert memory == 3 * (samples + 2) * (9 + 8) * 8  # 9 body channels (v_est), 8 per wheel
     noisy = estimate_work(qc, make_scenario(qc, wheel_speed_noise=0.1))[2]
     assert noisy == memory + samples * 8
     hyd = estimate_work(qc, make_scenario(qc, brake="hydraulic"))[2]

@@ -21,12 +21,14 @@ from ._simsteps import (
     control_sample,
     count_encoder_edges,
     first_nonfinite,
+    ideal_speeds,
     record_row,
     rk4_step,
     road_segment,
 )
 from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC
 from .controllers.protocol import N_MEAS
+from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
 from .vehicle.core import (
     AUX_FZ,
     N_AUX_PER_WHEEL,
@@ -46,7 +48,7 @@ O_TMAX = 2  # time limit [s]
 O_VSTOP = 3  # end of the stop [m/s]
 O_VCUT = 4  # ABS cut-off speed [m/s]
 O_RAMP = 5  # driver demand ramp time [s]
-O_TEETH = 6  # encoder teeth per revolution (0: ideal wheel-speed sensor)
+O_TEETH = 6  # encoder teeth per revolution of the ideal sensing (0: true wheel speed)
 O_NOISE = 7  # 1.0: add noise[k, w] to the measured wheel speed
 O_REC = 8  # record every O_REC control samples
 O_SEGMODE = 9  # road switching: 0 none, 1 position [m], 2 time [s], 3 speed falling below [m/s]
@@ -108,6 +110,7 @@ def run_stop(
     x,
     opts,
     noise,
+    sp,
     rec,
 ):
     """Run one stop in place.
@@ -134,6 +137,10 @@ def run_stop(
     opts : ndarray, shape (N_OPTS,)
     noise : ndarray, shape (n_samples, n)
         Wheel-speed noise [rad/s] (read when ``opts[O_NOISE] == 1``).
+    sp : ndarray
+        Packed sensing (:func:`mrabs_ctrl.sensing.pack_sensing`): ``sp[S_MODE] == 1`` runs
+        the realistic sensing (encoders, accelerometer, speed estimate), else the controllers
+        see the true body speed and the ideal (or ``opts[O_TEETH]``-tooth) wheel speeds.
     rec : ndarray, shape (n_rec_max, R_BASE + R_PER_WHEEL * n)
         Recorded samples (``R_*`` layout of :mod:`mrabs_ctrl._simsteps`).
 
@@ -207,6 +214,22 @@ def run_stop(
     for w in range(n):
         enc[1, w] = -1.0
         enc[2, w] = -1.0
+    # realistic sensing: toothed rings, reference-speed estimator (mrabs_ctrl.sensing)
+    realistic = sp[S_MODE] == 1.0
+    renc_ = np.zeros((n, N_ENC))
+    est_ = np.zeros(N_EST)
+    om_in_ = np.zeros(n)
+    renc = _borrow(renc_)
+    est = _borrow(est_)
+    om_in = _borrow(om_in_)
+    if realistic:
+        for w in range(n):
+            om_in[w] = x[2 + w]
+        encoder_init(renc, om_in, sp)
+        v_w = 0.0
+        for w in range(n):
+            v_w = max(v_w, om_in[w] * wp[w, WP_R])
+        estimator_init(est, v_w, x[0], sp)
     sub_left = 0  # plant steps until the next control sample
 
     seg = 0
@@ -225,7 +248,12 @@ def run_stop(
         rp = seg_p[seg]
         if sub_left == 0:  # control sample
             sub_left = n_sub
-            active = x[0] > v_cut
+            if realistic:
+                v_sig = sense(renc, est, om_in, x, wp, bp, t, t_ctrl, k, ip, sp)
+            else:
+                ideal_speeds(om_in, x, teeth, enc, t)
+                v_sig = x[0]
+            active = v_sig > v_cut
             first = active and not was_active
             frac = 1.0 if ramp <= 0.0 else min(t / ramp, 1.0)
             ref_step = opts[O_REFSTEP] if t >= opts[O_REFSTEP_T] else 0.0
@@ -236,10 +264,11 @@ def run_stop(
                 meas,
                 cmd,
                 om_meas_prev,
+                om_in,
+                v_sig,
                 x,
                 wp,
                 bp,
-                enc,
                 noise,
                 use_noise,
                 demand,
@@ -248,7 +277,6 @@ def run_stop(
                 t,
                 t_ctrl,
                 frac,
-                teeth,
                 v_eps,
                 k,
                 active,
@@ -260,7 +288,7 @@ def run_stop(
                 break
             if k % rec_every == 0 and n_rec < rec.shape[0]:
                 plant_rhs(x, cmd, vp, wp, bp, model, rp, k1, aux)
-                record_row(rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp)
+                record_row(rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp, v_sig)
                 n_rec += 1
             k += 1
         if x[0] < v_stop:
@@ -270,7 +298,7 @@ def run_stop(
             status = ST_TIMEOUT
             break
         actuator_inputs(u, cmd, bp, n_delay, dline, step)
-        if teeth > 0.0:
+        if teeth > 0.0 or realistic:
             for w in range(n):
                 om0[w] = x[2 + w]
         # stiffness guard: the wheel's slip pole grows as 1/v; sub-step where it would
@@ -307,9 +335,12 @@ def run_stop(
         if x[ip] >= vp[VP_THPO]:
             status = ST_PITCHOVER
             break
-        if teeth > 0.0:
+        if realistic:
+            encoder_step(renc, om0, x, t, dt, sp)
+        elif teeth > 0.0:
             count_encoder_edges(enc, om0, x, t, dt, teeth)
     # keep the owners of the borrowed views alive to the end (numba frees after last use)
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
+    keep += renc_.size + est_.size + om_in_.size
     return n_rec, status, bad, t + 0.0 * keep

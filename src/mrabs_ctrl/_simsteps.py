@@ -70,10 +70,12 @@ __all__ = [
     "R_T",
     "R_TB",
     "R_V",
+    "R_VEST",
     "actuator_inputs",
     "control_sample",
     "count_encoder_edges",
     "first_nonfinite",
+    "ideal_speeds",
     "record_row",
     "rk4_step",
     "road_segment",
@@ -88,7 +90,8 @@ R_ACTIVE = 4  # ABS active (1.0) [-]
 R_FZRAW = 5  # rear load from the balance, before lift handling [N]
 R_SEG = 6  # road segment in force
 R_PITCH = 7  # pitch angle of the motorcycle body, rear up positive [rad] (0: quarter car)
-R_BASE = 8  # first per-wheel column; wheel w starts at R_BASE + w * R_PER_WHEEL
+R_VEST = 8  # body-speed signal of the controllers: the estimate, or the true speed (ideal) [m/s]
+R_BASE = 9  # first per-wheel column; wheel w starts at R_BASE + w * R_PER_WHEEL
 R_OMEGA = 0  # wheel speed [rad/s]
 R_SLIP = 1  # slip [-]
 R_CMD = 2  # command after the demand cap [A]
@@ -134,6 +137,14 @@ def _measured_speed(om_true, teeth, edge_last, edge_prev, t):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def ideal_speeds(om_in, x, teeth, enc, t):
+    """Wheel speeds of the ideal sensing into ``om_in`` [rad/s]: the true ones, or those of
+    the plain encoder of ``teeth`` teeth (:func:`_measured_speed`)."""
+    for w in range(om_in.size):
+        om_in[w] = _measured_speed(x[2 + w], teeth, enc[1, w], enc[2, w], t)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def control_sample(
     kernel,
     gains,
@@ -141,10 +152,11 @@ def control_sample(
     meas,
     cmd,
     om_meas_prev,
+    om_in,
+    v_sig,
     x,
     wp,
     bp,
-    enc,
     noise,
     use_noise,
     demand,
@@ -153,7 +165,6 @@ def control_sample(
     t,
     t_ctrl,
     frac,
-    teeth,
     v_eps,
     k,
     active,
@@ -162,10 +173,12 @@ def control_sample(
     """One control sample: measure each wheel, call its controller, cap the command.
 
     The controller of wheel ``w`` sees the measurement vector ``meas`` (``M_*`` layout):
-    the encoder's (or the true) wheel speed plus ``noise[k, w]`` when ``use_noise``, the
-    slip reference ``ref[w] + ref_step`` and the driver's demand ``demand[w] * frac``.
-    Writes ``cmd`` (the held command, in ``[0, demand * frac]``; the driver's demand when ABS
-    is inactive) and ``om_meas_prev`` (this sample's measured wheel speeds).
+    the body-speed signal ``v_sig`` (the true speed, or the reference-speed estimate), the
+    sensed wheel speed ``om_in[w]`` plus ``noise[k, w]`` when ``use_noise``, the slip and the
+    wheel deceleration computed from them, the slip reference ``ref[w] + ref_step`` and the
+    driver's demand ``demand[w] * frac``. Writes ``cmd`` (the held command, in ``[0, demand *
+    frac]``; the driver's demand when ABS is inactive) and ``om_meas_prev`` (this sample's
+    measured wheel speeds).
 
     Returns
     -------
@@ -173,11 +186,10 @@ def control_sample(
         ``-1``, or ``-2 - w`` when the controller of wheel ``w`` returned NaN or inf.
     """
     n = cmd.size
-    v_sig = x[0]
     bad = -1
     for w in range(n):
         radius = wp[w, WP_R]
-        om = _measured_speed(x[2 + w], teeth, enc[1, w], enc[2, w], t)
+        om = om_in[w]
         if use_noise:
             om = max(om + noise[k, w], 0.0)
         dem = demand[w] * frac
@@ -206,8 +218,9 @@ def control_sample(
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp):
-    """Write one recorded row ``r`` (``R_*`` layout); ``aux`` from the plant at ``x``. The
+def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp, v_sig):
+    """Write one recorded row ``r`` (``R_*`` layout); ``aux`` from the plant at ``x``,
+    ``v_sig`` the controllers' body-speed signal. The
     actuator column is the MR coil's field-equivalent current (its state may be the flux
     linkage) or the hydraulic pressure."""
     n = cmd.size
@@ -219,6 +232,7 @@ def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp):
     r[R_FZRAW] = aux[0, AUX_FZRAW]
     r[R_SEG] = seg
     r[R_PITCH] = x[5 + 2 * n]
+    r[R_VEST] = v_sig
     for w in range(n):
         b = R_BASE + w * R_PER_WHEEL
         r[b + R_OMEGA] = x[2 + w]

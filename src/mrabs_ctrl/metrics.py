@@ -224,7 +224,10 @@ def compute_metrics(
         (total variation of the command: chatter), ``rear_lift_time`` [s],
         ``min_rear_load`` [N] (NaN for the quarter car), ``energy_closure_error`` [-],
         ``slip_rise_time`` [s] (first slip >= 0.9 of its reference),
-        ``time_to_first_slip_peak`` [s] (first real overshoot peak, NaN if none), and
+        ``time_to_first_slip_peak`` [s] (first real overshoot peak, NaN if none),
+        ``speed_estimate_rms`` [m/s] (RMS of the controllers' body-speed signal ``v_est``
+        minus the true speed while ABS is active: 0 with ideal sensing, whose signal is the
+        true speed; NaN when ABS was never active), and
         ``per_wheel`` → name → the per-wheel subset.
     """
     n = plant.n_wheels
@@ -314,6 +317,7 @@ def compute_metrics(
         "current_tv": worst("current_tv"),
         "slip_rise_time": worst("slip_rise_time"),
         "time_to_first_slip_peak": worst("time_to_first_slip_peak", min),
+        "speed_estimate_rms": _speed_estimate_rms(res, active),
         "rear_lift_time": float(np.count_nonzero(lift) * dt_rec) if n > 1 else 0.0,
         "min_rear_load": float(np.min(res["rear_load_balance"])) if n > 1 else math.nan,
         "max_pitch": max(float(np.max(res["pitch"], initial=0.0)), float(xf[ip])),
@@ -326,6 +330,15 @@ def compute_metrics(
     if pitch_over:
         _not_a_stop(out)
     return out
+
+
+def _speed_estimate_rms(res: dict[str, np.ndarray], active: np.ndarray) -> float:
+    """RMS of ``v_est - v`` over the ABS-active samples [m/s] (NaN: none;
+    docs/model.md#sensing-and-timing)."""
+    if not np.any(active):
+        return math.nan
+    err = res["v_est"][active] - res["v"][active]
+    return float(np.sqrt(np.mean(err**2)))
 
 
 def _not_a_stop(out: dict[str, Any]) -> None:

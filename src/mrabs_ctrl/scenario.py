@@ -19,7 +19,11 @@ import numpy as np
 
 from .design.params import Design, G
 from .errors import DesignError
+from .sensing import ACCEL_BIAS, ACCEL_NOISE, EDGE_JITTER, SENSING_MODES
 from .scenario_checks import (
+    MAX_ACCEL_BIAS,
+    MAX_ACCEL_NOISE,
+    MAX_EDGE_JITTER,
     MAX_ENCODER_TEETH,
     MAX_NOISE,
     MAX_ROAD_CHANGES,
@@ -79,11 +83,13 @@ class Scenario:
     slip_ref_fraction : float
         Fraction of the road's peak slip used as the reference [-].
     encoder_teeth : int
-        Teeth of the wheel-speed encoder (0: ideal sensor).
+        Teeth of the wheel-speed encoder. Ideal sensing: 0 (the default) gives the true
+        wheel speed, more the plain encoder of docs/model.md#sensing-and-timing; realistic
+        sensing: 0 takes each wheel's ``encoder_teeth`` from the design, more overrides it.
     wheel_speed_noise : float
-        Standard deviation of additive wheel-speed noise [rad/s].
+        Standard deviation of additive wheel-speed noise [rad/s] (either sensing).
     seed : int
-        Seed of the noise generator.
+        Seed of the noise generators (wheel-speed noise, edge jitter, accelerometer).
     record_every : int
         Record one sample every so many control samples.
     resistances : bool
@@ -97,6 +103,18 @@ class Scenario:
         ``fraction * I_max``; hydraulic pressure of the same static torque).
     slip_ref_step : (float, float) or None
         ``(time [s], size [-])``: a step added to the slip reference from that time on.
+    sensing : str
+        ``"ideal"``: the controllers see the true body speed (and the true, or
+        ``encoder_teeth``-encoder, wheel speeds); ``"realistic"``: toothed-ring encoders, an
+        accelerometer and a reference-speed estimate (:mod:`mrabs_ctrl.sensing`), from which
+        slip, wheel deceleration and ABS engagement are computed.
+    encoder_jitter : float
+        Realistic sensing: edge angle jitter, standard deviation as a fraction of a tooth
+        pitch [-].
+    accel_bias : float
+        Realistic sensing: accelerometer residual bias [m/s^2] (deceleration positive).
+    accel_noise : float
+        Realistic sensing: accelerometer noise per control sample, std [m/s^2].
     """
 
     speed: float
@@ -122,6 +140,10 @@ class Scenario:
     initial_slip: float
     initial_current: float
     slip_ref_step: tuple[float, float] | None
+    sensing: str
+    encoder_jitter: float
+    accel_bias: float
+    accel_noise: float
 
     def slip_references(self, n_wheels: int) -> np.ndarray:
         """Slip reference per road segment and wheel, shape (n_roads, n_wheels)."""
@@ -163,6 +185,10 @@ def make_scenario(
     initial_slip: float = 0.0,
     initial_current: float = 0.0,
     slip_ref_step: tuple[float, float] | None = None,
+    sensing: str = "ideal",
+    encoder_jitter: float = EDGE_JITTER,
+    accel_bias: float = ACCEL_BIAS,
+    accel_noise: float = ACCEL_NOISE,
 ) -> Scenario:
     """Validate a scenario; every problem raises :class:`~mrabs_ctrl.DesignError` up front.
 
@@ -277,6 +303,22 @@ def make_scenario(
     noise = _finite(
         "wheel_speed_noise", wheel_speed_noise, lo=0.0, lo_open=False, hi=MAX_NOISE, unit="rad/s"
     )
+    if not isinstance(sensing, str) or sensing not in SENSING_MODES:
+        raise _bad("sensing", sensing, f"choose one of {', '.join(SENSING_MODES)}")
+    jitter = _finite(
+        "encoder_jitter",
+        encoder_jitter,
+        lo=0.0,
+        lo_open=False,
+        hi=MAX_EDGE_JITTER,
+        why="a fraction of the tooth pitch; the default is 0.002",
+    )
+    a_bias = _finite("accel_bias", accel_bias, unit="m/s^2")
+    if abs(a_bias) > MAX_ACCEL_BIAS:
+        raise _bad("accel_bias", a_bias, f"must be within +-{MAX_ACCEL_BIAS:g} m/s^2", "m/s^2")
+    a_noise = _finite(
+        "accel_noise", accel_noise, lo=0.0, lo_open=False, hi=MAX_ACCEL_NOISE, unit="m/s^2"
+    )
     rec = _whole("record_every", record_every, 1)
     the_seed = _whole("seed", seed, 0)
     v_eps = _finite("v_eps", v_eps, lo=0.0, hi=MAX_V_EPS, unit="m/s", why="the default is 0.1 m/s")
@@ -329,6 +371,10 @@ def make_scenario(
         initial_slip=lam0,
         initial_current=i0,
         slip_ref_step=step,
+        sensing=sensing,
+        encoder_jitter=jitter,
+        accel_bias=a_bias,
+        accel_noise=a_noise,
     )
     _check_work(design, scen)
     return scen

@@ -40,6 +40,13 @@ MAX_SAMPLE_TIME = 0.1
 one sample of 0.1 s is already a tenth of a stop from 100 km/h on dry asphalt."""
 MAX_ENCODER_TEETH = 10_000
 """Most teeth of the wheel-speed encoder [-] (ABS tone rings have 40-100)."""
+MAX_EDGE_JITTER = 0.2
+"""Largest tooth-edge jitter, standard deviation as a fraction of the pitch [-] (edges are
+kept in order by clipping each at +-0.4 pitch)."""
+MAX_ACCEL_BIAS = 5.0
+"""Largest accelerometer bias [m/s^2] (half a g: a sensor fault, not an offset)."""
+MAX_ACCEL_NOISE = 10.0
+"""Largest accelerometer noise standard deviation per sample [m/s^2]."""
 MAX_NOISE = 1e4
 """Largest wheel-speed noise standard deviation [rad/s] (a wheel at 100 m/s on a 0.3 m
 radius turns at 333 rad/s)."""
@@ -123,7 +130,7 @@ def estimate_work(design: Design, scen: Scenario) -> tuple[int, int, int]:
     samples : int
         Control samples ``t_max / sample_time + 2`` [-].
     memory : int
-        Bytes: the record, ``samples / record_every`` rows of ``8 + 8 n_wheels`` float64
+        Bytes: the record, ``samples / record_every`` rows of ``9 + 8 n_wheels`` float64
         channels, counted :data:`RESULT_COPIES` times (the result's arrays and the metrics'
         temporaries copy it); the noise table (``samples x n_wheels``, with noise) and the
         hydraulic delay line (``delay / plant_step`` per wheel).
@@ -132,7 +139,7 @@ def estimate_work(design: Design, scen: Scenario) -> tuple[int, int, int]:
     steps = int(scen.t_max / scen.plant_step) + 1
     samples = int(scen.t_max / scen.sample_time) + 2
     rows = samples // scen.record_every + 2
-    memory = RESULT_COPIES * rows * (8 + 8 * n) * 8
+    memory = RESULT_COPIES * rows * (9 + 8 * n) * 8
     if scen.wheel_speed_noise > 0:
         memory += samples * n * 8
     if scen.brake == "hydraulic":

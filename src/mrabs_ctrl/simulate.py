@@ -32,7 +32,8 @@ from .controllers.protocol import Controller
 from .design.params import Design
 from .errors import DesignError, InputError, SimulationError
 from .scenario import Scenario, make_scenario
-from .vehicle.core import state_size
+from .sensing import pack_sensing
+from .vehicle.core import VP_G, VP_SIN, state_size
 from .vehicle.plant import PlantParams, pack_plant
 
 __all__ = [
@@ -66,6 +67,9 @@ class SimResult:
     ----------
     t, v, s : ndarray, shape (n,)
         Time [s], body speed [m/s], distance [m].
+    v_est : ndarray, shape (n,)
+        Body-speed signal the controllers saw [m/s]: the reference-speed estimate with
+        ``sensing="realistic"``, the true speed ``v`` with ``"ideal"``.
     omega, omega_meas : ndarray, shape (n, n_wheels)
         True and measured wheel speed [rad/s].
     slip, slip_ref : ndarray, shape (n, n_wheels)
@@ -104,6 +108,7 @@ class SimResult:
 
     t: np.ndarray
     v: np.ndarray
+    v_est: np.ndarray
     s: np.ndarray
     omega: np.ndarray
     omega_meas: np.ndarray
@@ -163,6 +168,7 @@ class _Prepared:
     x0: np.ndarray
     opts: np.ndarray
     noise: np.ndarray
+    sp: np.ndarray
     n_rec_max: int
 
 
@@ -189,7 +195,9 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
     opts[core.O_VSTOP] = scen.v_stop
     opts[core.O_VCUT] = scen.abs_cutoff
     opts[core.O_RAMP] = scen.ramp_time
-    opts[core.O_TEETH] = scen.encoder_teeth
+    realistic = scen.sensing == "realistic"
+    # the plain encoder of the ideal sensing; the realistic one has its own rings
+    opts[core.O_TEETH] = 0 if realistic else scen.encoder_teeth
     opts[core.O_REC] = scen.record_every
     opts[core.O_SEGMODE] = roads.mode
     opts[core.O_SLOPE] = max(r.max_slope for r in scen.roads)
@@ -203,6 +211,17 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
     else:
         noise = np.zeros((1, n))
     n_rec_max = n_samples // scen.record_every + 2
+    teeth = tuple(scen.encoder_teeth or w.teeth for w in design.vehicle.wheels)
+    sp = pack_sensing(
+        scen.sensing,
+        teeth,
+        seed=scen.seed,
+        jitter=scen.encoder_jitter,
+        accel_bias=scen.accel_bias,
+        accel_noise=scen.accel_noise,
+        g=float(plant.vp[VP_G]),
+        grade=math.asin(float(plant.vp[VP_SIN])),
+    )
     return _Prepared(
         ctrl,
         plant,
@@ -215,6 +234,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         x0,
         opts,
         noise,
+        sp,
         n_rec_max,
     )
 
@@ -239,6 +259,7 @@ def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float]:
         x,
         p.opts,
         p.noise,
+        p.sp,
         rec,
     )
     return rec, x, n_rec, status, bad, t_end
@@ -284,6 +305,7 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
     res = dict(
         t=r[:, steps.R_T],
         v=r[:, steps.R_V],
+        v_est=r[:, steps.R_VEST],
         s=r[:, steps.R_S],
         omega=wheel(steps.R_OMEGA),
         omega_meas=wheel(steps.R_OMEGA_MEAS),

@@ -40,6 +40,7 @@ _UNITS = {
     "max_pitch": "rad",
     "landing_energy": "J",
     "energy_closure_error": "-",
+    "speed_estimate_rms": "m/s",
 }
 
 
@@ -107,12 +108,23 @@ def register(sub: Any) -> None:
     p.add_argument("--sample-time", type=float, default=1e-3, help="controller period [s]")
     p.add_argument("--plant-step", type=float, default=1e-4, help="RK4 step [s]")
     p.add_argument(
-        "--encoder-teeth", type=int, default=0, help="wheel-speed encoder teeth (0: ideal sensor)"
+        "--encoder-teeth",
+        type=int,
+        default=0,
+        help="wheel-speed encoder teeth (0: the true wheel speed with ideal sensing, the "
+        "design's encoder_teeth with realistic sensing)",
     )
     p.add_argument(
         "--noise", type=float, default=0.0, help="wheel-speed noise standard deviation [rad/s]"
     )
-    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument(
+        "--sensing",
+        choices=("ideal", "realistic"),
+        default="ideal",
+        help="what the controllers see: the true body speed (ideal, the default) or "
+        "toothed-ring encoders, an accelerometer and a reference-speed estimate (realistic)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="noise, jitter and accelerometer seed")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument(
         "--plot",
@@ -174,6 +186,7 @@ def _run(args: argparse.Namespace) -> int:
         encoder_teeth=args.encoder_teeth,
         wheel_speed_noise=args.noise,
         seed=args.seed,
+        sensing=args.sensing,
     )
     make_scenario(design, **scenario)  # every option checked before the controller's design
     # a controller given by name is designed for the brake it drives (as compare_brakes does)
@@ -198,13 +211,14 @@ def _run(args: argparse.Namespace) -> int:
                 "road": road,
                 "speed": args.speed,
                 "brake": res.scenario.brake,
+                "sensing": res.scenario.sensing,
                 "design": design.name,
             }
         )
     else:
         header = (
             f"{design.name} · controller {res.controller} · {res.scenario.brake} brake · "
-            f"{road} · {args.speed:.2f} m/s"
+            f"{road} · {args.speed:.2f} m/s · {res.scenario.sensing} sensing"
         )
         print(_table(metrics, header))
         for name, pw in metrics["per_wheel"].items():

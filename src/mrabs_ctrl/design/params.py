@@ -27,6 +27,7 @@ from typing import Any
 from ..errors import DesignError
 
 __all__ = [
+    "DEFAULT_ENCODER_TEETH",
     "DEFAULT_PITCH_GYRATION",
     "CarlsonLaw",
     "Coil",
@@ -53,6 +54,12 @@ DEFAULT_PITCH_GYRATION: float = 0.55
 ``pitch_inertia`` [m] (estimate, docs/model.md#pitch: ``I_G = m k^2``, 75.6 kg m^2 for
 250 kg: a frame + engine of ~30-40 kg m^2, the wheels at +-L/2 ~15 kg m^2, the rider's own
 ~7 kg m^2 and offset from the combined CG ~12 kg m^2)."""
+
+
+DEFAULT_ENCODER_TEETH: int = 48
+"""Teeth of a wheel-speed tone ring when the design gives no ``encoder_teeth`` [-] (Bosch
+Automotive Handbook, wheel-speed sensors: passenger-car and motorcycle ABS rings carry ~40-100
+teeth; 48 is a common car ring; docs/model.md#sensing-and-timing)."""
 
 
 def _f(unit: str, valid: tuple[float, float] | None = None, **bounds: float) -> Any:
@@ -84,6 +91,18 @@ class Wheel:
         default=None,
         metadata={"optional": True, "unit": "N m", "ge": 0.0, "valid": (0.0, 500.0)},
     )
+    # teeth of the wheel-speed sensor's tone ring N_t [-]; optional, absent:
+    # DEFAULT_ENCODER_TEETH (docs/model.md#sensing-and-timing)
+    encoder_teeth: int | None = field(
+        default=None,
+        metadata={"optional": True, "unit": "-", "ge": 1, "valid": (4, 1000)},
+    )
+
+    @property
+    def teeth(self) -> int:
+        """Teeth of the tone ring ``N_t`` [-]: ``encoder_teeth``, else
+        :data:`DEFAULT_ENCODER_TEETH` (docs/model.md#sensing-and-timing)."""
+        return DEFAULT_ENCODER_TEETH if self.encoder_teeth is None else self.encoder_teeth
 
     @property
     def effective_inertia(self) -> float:
