@@ -103,8 +103,9 @@ SLIP_GATE = 0.01
 BIAS_PRIOR = ACCEL_BIAS
 """Prior standard deviation of the accelerometer bias [m/s^2]: the expected residual offset
 (the filter does not know the actual one)."""
-BIAS_MAX = 0.5
-"""Largest accelerometer bias the estimator may learn [m/s^2] (~50 mg, a raw MEMS offset)."""
+BIAS_MAX = 4.0 * ACCEL_BIAS
+"""Largest accelerometer bias the estimator may learn [m/s^2] (four times the expected
+residual offset)."""
 BIAS_WALK = 1e-5
 """Random-walk intensity of the bias state [(m/s^2)^2 / s] (a bias that drifts by ~0.003
 m/s^2 in a second)."""
@@ -439,8 +440,8 @@ def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     mean deceleration over the last sample, ``(v_{k-1} - v_k) / T`` (an integrate-and-dump
     anti-aliasing filter), with the pitch angle ``x[ip]``; the estimator fuses it with the
     fastest wheel ``max_w omega_w R_w`` and the fastest freely rolling one (brake current
-    below :data:`RELEASE_CURRENT` of ``I_max`` for :data:`RELEASE_SETTLE`). At the first sample (``k == 0``) the estimate is
-    its initial value.
+    below :data:`RELEASE_CURRENT` of ``I_max`` for :data:`RELEASE_SETTLE`). At the first
+    sample (``k == 0``) the estimate is its initial value.
     """
     n = om_in.size
     v_wheel = 0.0
