@@ -8,6 +8,7 @@ preset road with a friction peak and on both mu-jumps. All randomness is seeded.
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -16,14 +17,13 @@ import numpy as np
 import pytest
 
 from mrabs_ctrl import make_controller, simulate
+from mrabs_ctrl.cli import main
 from mrabs_ctrl.design.load import design_from_dict
 from mrabs_ctrl.design.params import DEFAULT_ENCODER_TEETH, G
 from mrabs_ctrl.errors import DesignError
 from mrabs_ctrl.sensing import (
     ACCEL_BIAS,
     DECEL_MAX,
-    E_COUNT,
-    E_TIMES,
     ENC_RING,
     N_ENC,
     N_EST,
@@ -36,6 +36,7 @@ from mrabs_ctrl.sensing import (
     hash_normal,
     pack_sensing,
 )
+from mrabs_ctrl.sensing_layout import E_COUNT, E_TIMES
 from mrabs_ctrl.tyre import ROADS, get_road
 
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
@@ -272,7 +273,6 @@ def controllers(qc, mc):
     return _Controllers({"quarter_car": qc, "motorcycle": mc})
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("vehicle", ["quarter_car", "motorcycle"])
 @pytest.mark.parametrize("ctrl", ["pid", "bang_bang"])
 @pytest.mark.parametrize(
@@ -293,13 +293,6 @@ def test_speed_estimate_rms_meets_the_bar(controllers, qc, mc, vehicle, ctrl, na
     assert res.metrics["speed_estimate_rms"] <= BAR
 
 
-def test_speed_estimate_rms_meets_the_bar_quick(controllers, mc):
-    """The quick suite's member of the grid above: the motorcycle, PID, wet asphalt."""
-    res = simulate(mc, controllers[("motorcycle", "pid")], road="asphalt_wet", sensing="realistic")
-    assert res.metrics["speed_estimate_rms"] <= BAR
-
-
-@pytest.mark.slow
 def test_snow_misses_by_the_unobservable_bias(controllers, qc):
     """The oracle of the snow xfail: without accelerometer bias the bar is met, and with it
     the RMS error is that of a bias ``b`` integrated over the stop, ``b T / sqrt(3)``."""
@@ -309,3 +302,16 @@ def test_snow_misses_by_the_unobservable_bias(controllers, qc):
     res = simulate(qc, ctrl, road="snow", sensing="realistic")
     drift = ACCEL_BIAS * res.metrics["stopping_time"] / math.sqrt(3.0)
     assert res.metrics["speed_estimate_rms"] == pytest.approx(drift, rel=0.3)
+
+
+def test_cli_sensing_option_reaches_the_result(qc, capsys):
+    """``mrabs simulate --sensing realistic --json`` reports the estimate's RMS error, as the
+    library computes it."""
+    args = ["simulate", "quarter_car", "--road", "asphalt_wet", "--speed", "15", "--json"]
+    assert main([*args, "--controller", "bang_bang", "--sensing", "realistic"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ctrl = make_controller("bang_bang", qc, road="asphalt_wet")  # as the CLI designs it
+    lib = simulate(qc, ctrl, road="asphalt_wet", speed=15.0, sensing="realistic")
+    assert out["sensing"] == "realistic"
+    assert out["speed_estimate_rms"] == pytest.approx(lib.metrics["speed_estimate_rms"])
+    assert 0.0 < out["speed_estimate_rms"] <= BAR

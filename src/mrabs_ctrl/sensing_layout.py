@@ -1,0 +1,196 @@
+"""Defaults and packed layouts of the realistic sensing (docs/model.md#sensing-and-timing).
+
+The scenario's sensor options and the estimator's constants travel to the compiled kernels
+of :mod:`mrabs_ctrl.sensing` as one float vector ``sp`` (``S_*`` slots, built by
+:func:`pack_sensing`); the encoder state ``enc[w, E_*]`` and the estimator state
+``est[X_*]`` are arrays of the compiled loop. Every default states its unit and source.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .design.params import G
+
+__all__ = [
+    "ACCEL_BIAS",
+    "ACCEL_NOISE",
+    "BIAS_MAX",
+    "BIAS_PRIOR",
+    "DECEL_MAX",
+    "DECEL_MIN",
+    "EDGE_JITTER",
+    "ENC_RING",
+    "N_ENC",
+    "N_EST",
+    "N_SP",
+    "SENSING_MODES",
+    "SPEED_WINDOW",
+    "pack_sensing",
+]
+
+SENSING_MODES = {"ideal": 0, "realistic": 1}
+"""``sensing`` scenario values and their codes."""
+
+# --- defaults (docs/model.md#sensing-and-timing) ---------------------------------------------
+EDGE_JITTER = 0.002
+"""Standard deviation of a tooth edge's angle, as a fraction of the tooth pitch [-]
+(estimate: tone-ring pitch error and sensor switching jitter of active wheel-speed sensors,
+a few tenths of a percent of the period; 0.2 % gives a 0.3 % period-to-period speed error)."""
+SPEED_WINDOW = 2e-3
+"""Time window of the wheel-speed measurement [s]: the speed is the number of whole tooth
+periods in the last ``SPEED_WINDOW`` (at least one) over their duration (estimate; the
+period-counting method of production ABS, Bosch Automotive Handbook)."""
+ENC_RING = 8
+"""Edge times kept per wheel [-] (the window holds at most ``ENC_RING - 1`` periods)."""
+ACCEL_BIAS = 0.05
+"""Residual accelerometer offset after the ECU's offset learning [m/s^2] (estimate: ~5 mg;
+the raw zero-g offset of automotive MEMS accelerometers, tens of mg, is learnt against the
+wheel speeds while cruising; the residual is what this stop cannot see)."""
+ACCEL_NOISE = 0.05
+"""Accelerometer white noise per 1 ms sample, standard deviation [m/s^2] (estimate: a noise
+density of ~200 ug/sqrt(Hz) over a 500 Hz bandwidth)."""
+DECEL_MAX = 1.5 * G
+"""Largest deceleration the estimator believes [m/s^2]: 1.5 g, above the highest preset
+friction peak (1.17, dry asphalt) with margin; an accelerometer reading above it is clipped."""
+DECEL_MIN = -0.3 * G
+"""Smallest deceleration the estimator believes [m/s^2]: a braking vehicle does not speed
+up by more than 0.3 g (a 17 deg downhill)."""
+WHEEL_SIGMA_REL = 0.003
+"""Relative standard deviation of the fastest-wheel speed as a measurement of the body speed
+[-] (the period jitter of :data:`EDGE_JITTER` over one pitch, ``sqrt(2)`` x 0.2 %)."""
+WHEEL_SIGMA_ABS = 0.02
+"""Absolute floor of that standard deviation [m/s] (tooth quantisation at walking speed)."""
+GATE_SIGMAS = 2.0
+"""The fastest wheel corrects the estimate only while it is less than this many of its
+standard deviations below it [-]: a slower wheel is slipping (a braked tyre slips ~1 % per
+0.3 g of deceleration) and is only a lower bound of the speed; fed to the filter, its slip
+would be learnt as accelerometer bias."""
+SLIP_GATE = 0.01
+"""... and only while it is less than this slip below it [-] (plus the gate's noise)."""
+BIAS_PRIOR = ACCEL_BIAS
+"""Prior standard deviation of the accelerometer bias [m/s^2]: the expected residual offset
+(the filter does not know the actual one)."""
+BIAS_MAX = 4.0 * ACCEL_BIAS
+"""Largest accelerometer bias the estimator may learn [m/s^2] (four times the expected
+residual offset)."""
+BIAS_WALK = 1e-5
+"""Random-walk intensity of the bias state [(m/s^2)^2 / s] (a bias that drifts by ~0.003
+m/s^2 in a second)."""
+SPEED_SIGMA0 = 0.01
+"""Initial standard deviation of the speed estimate [m/s] (estimate: the filter has tracked
+the freely rolling wheels while cruising, ``sqrt(T s_a s_w)`` ~ 0.01 m/s in steady state)."""
+RELEASE_CURRENT = 0.02
+"""A wheel's brake counts as released below this fraction of ``I_max`` of its measured
+(field-equivalent) current [-]: its tyre then carries no brake force and rolls freely."""
+RELEASE_SETTLE = 0.05
+"""Time after a release before the wheel counts as rolling freely [s] (estimate: a wheel
+spins back up from ABS slip in ~10-20 ms, ``J omega R / (R F_x)``)."""
+LOWER_BOUND_SIGMAS = 3.0
+"""The estimate stays above the fastest wheel minus this many of its standard deviations."""
+
+# --- packed sensing vector (sp) ----------------------------------------------------------------
+S_MODE = 0  # 0 ideal, 1 realistic
+S_SEED = 1  # seed of the generator
+S_JITTER = 2  # edge angle jitter, std [fraction of a pitch]
+S_WINDOW = 3  # speed window [s]
+S_ABIAS = 4  # accelerometer bias [m/s^2]
+S_ANOISE = 5  # accelerometer noise std per sample [m/s^2]
+S_G = 6  # gravity [m/s^2]
+S_GRADE = 7  # road grade angle, uphill positive [rad]
+S_DMAX = 8  # deceleration bounds [m/s^2]
+S_DMIN = 9
+S_BMAX = 10  # bias bound [m/s^2]
+S_WREL = 11  # wheel measurement std: relative [-] and floor [m/s]
+S_WABS = 12
+S_GATE = 13  # gate [wheel sigmas]
+S_QB = 14  # bias random walk [(m/s^2)^2/s]
+S_PV0 = 15  # initial speed std [m/s]
+S_LB = 16  # lower-bound sigmas [-]
+S_BPRIOR = 17  # bias prior std [m/s^2]
+S_SGATE = 18  # slip gate [-]
+S_REL = 19  # release current fraction [-]
+S_SETTLE = 20  # release settling time [s]
+S_TEETH = 21  # teeth of wheel 0; wheel w at S_TEETH + w
+N_SP = S_TEETH  # length without the per-wheel teeth
+
+# --- encoder state enc[w, :] ------------------------------------------------------------------
+E_ANGLE = 0  # ring angle [teeth]
+E_COUNT = 1  # index of the last edge
+E_NEXT = 2  # angle of the next edge [teeth]
+E_FREE = 3  # time the wheel's brake has been released [s] (0: applied)
+E_TIMES = 4  # ring of the last ENC_RING edge times [s], edge k at E_TIMES + k % ENC_RING
+N_ENC = E_TIMES + ENC_RING
+
+# --- estimator state est[:] ---------------------------------------------------------------------
+X_V = 0  # speed estimate [m/s]
+X_B = 1  # accelerometer bias estimate [m/s^2]
+X_P00 = 2  # covariance of (v, b) [m^2/s^2], [m^2/s^3], [m^2/s^4]
+X_P01 = 3
+X_P11 = 4
+X_VPREV = 5  # true speed at the previous sample (the accelerometer's mean over the sample)
+X_DMEAS = 6  # last accelerometer reading, deceleration positive [m/s^2]
+X_VW = 7  # last fastest-wheel speed [m/s]
+N_EST = 8
+
+_STREAM_ACCEL = 1 << 20  # stream of the accelerometer noise (wheels use streams 0..)
+_TWO_PI = 2.0 * math.pi
+_FAR_PAST = -1e9  # edge time of a wheel that has not turned [s]
+
+
+def pack_sensing(
+    mode: str,
+    teeth: tuple[int, ...],
+    *,
+    seed: int,
+    jitter: float,
+    accel_bias: float,
+    accel_noise: float,
+    g: float,
+    grade: float,
+) -> np.ndarray:
+    """The packed sensing vector ``sp`` read by the kernels (``S_*`` layout).
+
+    Parameters
+    ----------
+    mode : str
+        ``"ideal"`` or ``"realistic"`` (:data:`SENSING_MODES`).
+    teeth : tuple of int
+        Teeth per wheel [-].
+    seed : int
+        Seed of the edge jitter and accelerometer noise.
+    jitter : float
+        Edge angle jitter, standard deviation as a fraction of the pitch [-].
+    accel_bias, accel_noise : float
+        Accelerometer bias and noise standard deviation per sample [m/s^2].
+    g : float
+        Gravity [m/s^2].
+    grade : float
+        Road grade angle, uphill positive [rad].
+    """
+    sp = np.zeros(N_SP + len(teeth))
+    sp[S_MODE] = SENSING_MODES[mode]
+    sp[S_SEED] = seed
+    sp[S_JITTER] = jitter
+    sp[S_WINDOW] = SPEED_WINDOW
+    sp[S_ABIAS] = accel_bias
+    sp[S_ANOISE] = accel_noise
+    sp[S_G] = g
+    sp[S_GRADE] = grade
+    sp[S_DMAX] = DECEL_MAX
+    sp[S_DMIN] = DECEL_MIN
+    sp[S_WREL] = WHEEL_SIGMA_REL
+    sp[S_WABS] = WHEEL_SIGMA_ABS
+    sp[S_GATE] = GATE_SIGMAS
+    sp[S_BPRIOR] = BIAS_PRIOR
+    sp[S_BMAX] = BIAS_MAX
+    sp[S_SGATE] = SLIP_GATE
+    sp[S_REL] = RELEASE_CURRENT
+    sp[S_SETTLE] = RELEASE_SETTLE
+    sp[S_QB] = BIAS_WALK
+    sp[S_PV0] = SPEED_SIGMA0
+    sp[S_LB] = LOWER_BOUND_SIGMAS
+    sp[S_TEETH:] = teeth
+    return sp

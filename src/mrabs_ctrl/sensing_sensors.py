@@ -1,0 +1,171 @@
+"""Sensor kernels of the realistic sensing: a counter-based generator, the toothed-ring
+encoder and the accelerometer (docs/model.md#sensing-and-timing).
+
+Random numbers come from a counter-based generator (:func:`hash_normal`): the draw of edge
+``k`` of wheel ``w`` depends only on ``(seed, w, k)``, so a run is reproducible whatever the
+thread or the order of the calls. numba kernels (``inline="always"``), callable from Python.
+
+References
+----------
+.. [1] G. Steele, D. Lea, C. Flood, *Fast splittable pseudorandom number generators*
+   (SplitMix64), OOPSLA 2014.
+.. [2] Robert Bosch GmbH, *Automotive Handbook*, chapter "Wheel-speed sensors".
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .sensing_layout import (
+    _FAR_PAST,
+    _STREAM_ACCEL,
+    _TWO_PI,
+    E_ANGLE,
+    E_COUNT,
+    E_NEXT,
+    E_TIMES,
+    ENC_RING,
+    S_ABIAS,
+    S_ANOISE,
+    S_G,
+    S_GRADE,
+    S_JITTER,
+    S_SEED,
+    S_TEETH,
+    S_WINDOW,
+)
+
+__all__ = [
+    "accel_reading",
+    "encoder_init",
+    "encoder_speed",
+    "encoder_step",
+    "hash_normal",
+]
+
+
+# --- counter-based normal deviates ------------------------------------------------------------
+
+
+@nb.njit(cache=True, inline="always")
+def _mix(z):
+    """SplitMix64 finaliser of a uint64 [3]."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@nb.njit(cache=True, inline="always")
+def _uniform(seed, stream, index, half):
+    """Uniform deviate in (0, 1] of ``(seed, stream, index, half)``."""
+    z = np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15)
+    z = _mix(z ^ (np.uint64(stream) * np.uint64(0xD1B54A32D192ED03)))
+    z = _mix(z ^ (np.uint64(2 * index + half) * np.uint64(0x9E3779B97F4A7C15)))
+    return (float(z >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def hash_normal(seed, stream, index):
+    """Standard normal deviate number ``index`` of ``stream`` under ``seed`` (Box-Muller on
+    two SplitMix64 uniforms): a pure function of its arguments (all non-negative ints)."""
+    u1 = _uniform(seed, stream, index, 0)
+    u2 = _uniform(seed, stream, index, 1)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(_TWO_PI * u2)
+
+
+# --- encoder --------------------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _edge_angle(sp, w, k):
+    """Angle of edge ``k`` of wheel ``w`` [teeth]: ``k`` plus its jitter (within +-0.4)."""
+    jit = sp[S_JITTER] * hash_normal(int(sp[S_SEED]), w, k)
+    return k + min(max(jit, -0.4), 0.4)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def encoder_init(enc, omega0, sp):
+    """Start each wheel's encoder as if it had turned at ``omega0[w]`` [rad/s] for ever.
+
+    The last edge is at ``t = 0``; the ring holds the ``ENC_RING - 1`` before it at the
+    pitch period ``2 pi / (N_t omega0)`` (a wheel at rest: edges in the far past, speed 0).
+    """
+    for w in range(omega0.size):
+        teeth = sp[S_TEETH + w]
+        k_last = ENC_RING - 1
+        enc[w, E_ANGLE] = k_last
+        enc[w, E_COUNT] = k_last
+        enc[w, E_NEXT] = _edge_angle(sp, w, k_last + 1)
+        turning = omega0[w] > 0.0
+        period = _TWO_PI / (teeth * omega0[w]) if turning else 1.0
+        for j in range(ENC_RING):
+            te = -j * period if turning else _FAR_PAST * (1.0 + j)
+            enc[w, E_TIMES + (k_last - j) % ENC_RING] = te
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def encoder_step(enc, om0, x, t, dt, sp):
+    """Advance each ring over the plant step that ended at ``t`` and time-stamp its edges.
+
+    The ring angle grows by the trapezoidal integral of the wheel speed from ``om0[w]``
+    (step start) to ``x[2 + w]`` (step end) [teeth]; an edge fires when the angle passes the
+    edge's (jittered) angle, at the time interpolated linearly within the step.
+    """
+    for w in range(om0.size):
+        teeth = sp[S_TEETH + w]
+        a0 = enc[w, E_ANGLE]
+        a1 = a0 + 0.5 * (om0[w] + x[2 + w]) * dt * teeth / _TWO_PI
+        while a1 >= enc[w, E_NEXT]:
+            te = t - dt + dt * (enc[w, E_NEXT] - a0) / (a1 - a0)
+            k = int(enc[w, E_COUNT]) + 1
+            enc[w, E_TIMES + k % ENC_RING] = te
+            enc[w, E_COUNT] = k
+            enc[w, E_NEXT] = _edge_angle(sp, w, k + 1)
+        enc[w, E_ANGLE] = a1
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def encoder_speed(enc, w, t, sp):
+    """Wheel speed of wheel ``w`` from its edge times at time ``t`` [rad/s].
+
+    ``j`` whole tooth periods over their duration, ``omega = j (2 pi / N_t) / (t_k -
+    t_{k-j})`` with ``j`` the most periods inside the last ``S_WINDOW`` seconds (at least 1,
+    at most ``ENC_RING - 1``); if the next edge is overdue (``t - t_k`` longer than the mean
+    period) the speed is at most one pitch over ``t - t_k``, so a stopping wheel reads a
+    falling speed.
+    """
+    pitch = _TWO_PI / sp[S_TEETH + w]
+    k = int(enc[w, E_COUNT])
+    t_k = enc[w, E_TIMES + k % ENC_RING]
+    j = 1
+    while j < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - j - 1) % ENC_RING] <= sp[S_WINDOW]:
+        j += 1
+    span = t_k - enc[w, E_TIMES + (k - j) % ENC_RING]
+    om = j * pitch / span
+    since = t - t_k
+    if since * j > span:
+        om = min(om, pitch / since)
+    return om
+
+
+# --- accelerometer ----------------------------------------------------------------------------
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def accel_reading(decel, theta, sp, k):
+    """Longitudinal accelerometer reading, deceleration positive [m/s^2].
+
+    ``d_m = d cos(theta) + g sin(theta - beta) + b + sigma_a n_k``: a body-fixed forward axis
+    pitched by ``theta`` (rear up, nose down, positive) on a road of grade ``beta`` (uphill
+    positive) reads minus the specific force along it; ``d`` is the body's deceleration along
+    the road, ``b`` the residual bias, ``n_k`` a seeded standard normal of sample ``k``.
+    """
+    noise = (
+        sp[S_ANOISE] * hash_normal(int(sp[S_SEED]), _STREAM_ACCEL, k)
+        if sp[S_ANOISE] != 0.0
+        else 0.0
+    )
+    return decel * math.cos(theta) + sp[S_G] * math.sin(theta - sp[S_GRADE]) + sp[S_ABIAS] + noise
