@@ -19,7 +19,6 @@ import numpy as np
 
 from .design.params import Design, G
 from .errors import DesignError
-from .sensing import ACCEL_BIAS, ACCEL_NOISE, EDGE_JITTER, SENSING_MODES
 from .scenario_checks import (
     MAX_ACCEL_BIAS,
     MAX_ACCEL_NOISE,
@@ -35,6 +34,7 @@ from .scenario_checks import (
     _finite,
     _whole,
 )
+from .sensing_layout import ACCEL_BIAS, ACCEL_NOISE, EDGE_JITTER, SENSING_MODES
 from .tyre import MAX_SPEED, ROADS, Road, get_road
 from .vehicle.plant import DEFAULT_V_EPS
 
