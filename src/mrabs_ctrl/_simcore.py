@@ -216,6 +216,7 @@ def run_stop(
         enc[2, w] = -1.0
     # realistic sensing: toothed rings, reference-speed estimator (mrabs_ctrl.sensing)
     realistic = sp[S_MODE] == 1.0
+    count_edges = teeth > 0.0 or realistic  # either encoder needs the step's start speeds
     renc_ = np.zeros((n, N_ENC))
     est_ = np.zeros(N_EST)
     om_in_ = np.zeros(n)
@@ -298,7 +299,7 @@ def run_stop(
             status = ST_TIMEOUT
             break
         actuator_inputs(u, cmd, bp, n_delay, dline, step)
-        if teeth > 0.0 or realistic:
+        if count_edges:
             for w in range(n):
                 om0[w] = x[2 + w]
         # stiffness guard: the wheel's slip pole grows as 1/v; sub-step where it would
@@ -335,10 +336,11 @@ def run_stop(
         if x[ip] >= vp[VP_THPO]:
             status = ST_PITCHOVER
             break
-        if realistic:
-            encoder_step(renc, om0, x, t, dt, sp)
-        elif teeth > 0.0:
-            count_encoder_edges(enc, om0, x, t, dt, teeth)
+        if count_edges:
+            if realistic:
+                encoder_step(renc, om0, x, t, dt, sp)
+            else:
+                count_encoder_edges(enc, om0, x, t, dt, teeth)
     # keep the owners of the borrowed views alive to the end (numba frees after last use)
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
