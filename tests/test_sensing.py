@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrabs_ctrl import make_controller, simulate
+from mrabs_ctrl import make_controller, simulate, simulate_batch
 from mrabs_ctrl.cli import main
 from mrabs_ctrl.design.load import design_from_dict
 from mrabs_ctrl.design.params import DEFAULT_ENCODER_TEETH, G
@@ -224,6 +224,14 @@ def test_realistic_runs_are_seeded(qc):
     assert not np.array_equal(a.v_est, c.v_est)
     # the controllers see encoder speeds: quantised, not the true ones
     assert not np.array_equal(a.omega_meas, a.omega)
+
+
+def test_a_realistic_batch_equals_a_loop_of_single_stops(mc):
+    """The generator is counter-based, so threads change nothing."""
+    scen = [dict(road="asphalt_wet", speed=v, sensing="realistic", seed=2) for v in (12.0, 15.0)]
+    batch = simulate_batch(mc, "bang_bang", scen, workers=2)
+    for res, kw in zip(batch, scen, strict=True):
+        np.testing.assert_array_equal(res.v_est, simulate(mc, "bang_bang", **kw).v_est)
 
 
 def test_all_wheels_locked_in_the_loop_the_estimate_follows_the_accelerometer(qc):

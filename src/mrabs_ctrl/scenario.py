@@ -87,7 +87,8 @@ class Scenario:
         wheel speed, more the plain encoder of docs/model.md#sensing-and-timing; realistic
         sensing: 0 takes each wheel's ``encoder_teeth`` from the design, more overrides it.
     wheel_speed_noise : float
-        Standard deviation of additive wheel-speed noise [rad/s] (either sensing).
+        Standard deviation of additive wheel-speed noise [rad/s], added to the controllers'
+        wheel-speed input (either sensing; the realistic estimator reads the encoders).
     seed : int
         Seed of the noise generators (wheel-speed noise, edge jitter, accelerometer).
     record_every : int
