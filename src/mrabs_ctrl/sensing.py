@@ -7,13 +7,16 @@ time-stamps the tooth edges and takes the speed from whole tooth periods. The bo
 longitudinal accelerometer with a residual bias, white noise and the pitch coupling of a
 body-fixed axis. A two-state Kalman filter (speed, accelerometer bias) fuses them: it
 integrates the accelerometer, bounded by physical deceleration limits, and corrects with the
-fastest wheel whenever that wheel is not slipping; it stays above the fastest wheel (no
-wheel turns faster than the vehicle while it brakes). With every wheel slipping or locked it
-integrates the accelerometer alone.
+fastest wheel while that wheel is not slipping against the estimate and with any wheel whose
+brake is released; it stays above the fastest wheel (no wheel turns faster than the vehicle
+while it brakes). With every wheel slipping or locked it integrates the accelerometer alone.
 
-All functions are numba kernels (``inline="always"``) inlined into the compiled simulator
-loop (:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests
-do). This module holds the estimator and the per-sample :func:`sense`; the sensors are in
+All functions are numba kernels called by the compiled simulator loop
+(:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests do).
+The once-per-stop and once-per-sample entries (:func:`estimator_init`, :func:`sense`) are
+compiled as functions of their own rather than inlined: the loop's compile time grows with
+what is inlined into it, and a call per control sample costs nothing measurable. This
+module holds the estimator and the per-sample :func:`sense`; the sensors are in
 :mod:`mrabs_ctrl.sensing_sensors`, the defaults and packed layouts in
 :mod:`mrabs_ctrl.sensing_layout` (all re-exported here). Nothing here validates its input:
 :func:`mrabs_ctrl.scenario.make_scenario` does.
@@ -112,7 +115,7 @@ __all__ = [
 # --- reference-speed estimator ------------------------------------------------------------------
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def estimator_init(est, v_wheel, v_true, sp):
     """Start the estimator at the fastest wheel's speed ``v_wheel`` [m/s] (the wheels roll
     freely before the stop) with the standard deviation :data:`SPEED_SIGMA0`, the bias
@@ -191,7 +194,7 @@ def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
     return v
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     """One control sample of the realistic sensing; returns the speed estimate [m/s].
 

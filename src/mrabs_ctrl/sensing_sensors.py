@@ -3,7 +3,9 @@ encoder and the accelerometer (docs/model.md#sensing-and-timing).
 
 Random numbers come from a counter-based generator (:func:`hash_normal`): the draw of edge
 ``k`` of wheel ``w`` depends only on ``(seed, w, k)``, so a run is reproducible whatever the
-thread or the order of the calls. numba kernels (``inline="always"``), callable from Python.
+thread or the order of the calls. numba kernels, callable from Python; the per-edge and
+once-per-stop ones (:func:`hash_normal`, :func:`encoder_init`, :func:`encoder_step`) are
+compiled once as functions, not inlined into the loop (compile time).
 
 References
 ----------
@@ -67,7 +69,7 @@ def _uniform(seed, stream, index, half):
     return (float(z >> np.uint64(11)) + 1.0) * (1.0 / 9007199254740992.0)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def hash_normal(seed, stream, index):
     """Standard normal deviate number ``index`` of ``stream`` under ``seed`` (Box-Muller on
     two SplitMix64 uniforms): a pure function of its arguments (all non-negative ints)."""
@@ -86,7 +88,7 @@ def _edge_angle(sp, w, k):
     return k + min(max(jit, -0.4), 0.4)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def encoder_init(enc, omega0, sp):
     """Start each wheel's encoder as if it had turned at ``omega0[w]`` [rad/s] for ever.
 
@@ -106,7 +108,7 @@ def encoder_init(enc, omega0, sp):
             enc[w, E_TIMES + (k_last - j) % ENC_RING] = te
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def encoder_step(enc, om0, x, t, dt, sp):
     """Advance each ring over the plant step that ended at ``t`` and time-stamp its edges.
 
