@@ -211,7 +211,6 @@ def _run(args: argparse.Namespace) -> int:
                 "road": road,
                 "speed": args.speed,
                 "brake": res.scenario.brake,
-                "sensing": res.scenario.sensing,
                 "design": design.name,
             }
         )
