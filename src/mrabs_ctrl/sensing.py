@@ -1,0 +1,226 @@
+"""Realistic sensing: toothed-ring encoders, a longitudinal accelerometer and a vehicle
+reference-speed estimator (docs/model.md#sensing-and-timing).
+
+With ``sensing="realistic"`` the ECU sees no true speed. Each wheel has a toothed ring of
+``N_t`` teeth (``wheels.<w>.encoder_teeth`` of the design) read by an active sensor; the ECU
+time-stamps the tooth edges and takes the speed from whole tooth periods. The body carries a
+longitudinal accelerometer with a residual bias, white noise and the pitch coupling of a
+body-fixed axis. A two-state Kalman filter (speed, accelerometer bias) fuses them: it
+integrates the accelerometer, bounded by physical deceleration limits, and corrects with the
+fastest wheel while that wheel is not slipping against the estimate and with any wheel whose
+brake is released; it stays above the fastest wheel (no wheel turns faster than the vehicle
+while it brakes). With every wheel slipping or locked it integrates the accelerometer alone.
+
+All functions are numba kernels called by the compiled simulator loop
+(:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests do).
+The once-per-stop and once-per-sample entries (:func:`estimator_init`, :func:`sense`) are
+compiled as functions of their own rather than inlined: the loop's compile time grows with
+what is inlined into it, and a call per control sample costs nothing measurable. This
+module holds the estimator and the per-sample :func:`sense`; the sensors are in
+:mod:`mrabs_ctrl.sensing_sensors`, the defaults and packed layouts in
+:mod:`mrabs_ctrl.sensing_layout` (all re-exported here). Nothing here validates its input:
+:func:`mrabs_ctrl.scenario.make_scenario` does.
+
+References
+----------
+.. [1] S. M. Savaresi, M. Tanelli, *Active Braking Control Systems Design for Vehicles*,
+   Springer 2010 (wheel-speed measurement and vehicle-speed estimation for ABS).
+.. [2] Robert Bosch GmbH, *Automotive Handbook*, chapters "Wheel-speed sensors" and
+   "Antilock braking system" (tone rings, reference speed of production ABS).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from .brake import BP_IMAX, equivalent_current
+from .sensing_layout import (
+    ACCEL_BIAS,
+    ACCEL_NOISE,
+    BIAS_MAX,
+    BIAS_PRIOR,
+    DECEL_MAX,
+    DECEL_MIN,
+    E_FREE,
+    EDGE_JITTER,
+    ENC_RING,
+    N_ENC,
+    N_EST,
+    N_SP,
+    S_ANOISE,
+    S_BMAX,
+    S_BPRIOR,
+    S_DMAX,
+    S_DMIN,
+    S_GATE,
+    S_LB,
+    S_MODE,
+    S_PV0,
+    S_QB,
+    S_REL,
+    S_SETTLE,
+    S_SGATE,
+    S_WABS,
+    S_WREL,
+    SENSING_MODES,
+    SPEED_WINDOW,
+    X_B,
+    X_DMEAS,
+    X_P00,
+    X_P01,
+    X_P11,
+    X_V,
+    X_VPREV,
+    X_VW,
+    pack_sensing,
+)
+from .sensing_sensors import (
+    accel_reading,
+    encoder_init,
+    encoder_speed,
+    encoder_step,
+    hash_normal,
+)
+from .vehicle.core import WP_R
+
+__all__ = [
+    "ACCEL_BIAS",
+    "ACCEL_NOISE",
+    "BIAS_MAX",
+    "BIAS_PRIOR",
+    "DECEL_MAX",
+    "DECEL_MIN",
+    "EDGE_JITTER",
+    "ENC_RING",
+    "N_ENC",
+    "N_EST",
+    "N_SP",
+    "SENSING_MODES",
+    "SPEED_WINDOW",
+    "S_MODE",
+    "accel_reading",
+    "encoder_init",
+    "encoder_speed",
+    "encoder_step",
+    "estimator_init",
+    "estimator_update",
+    "hash_normal",
+    "pack_sensing",
+    "sense",
+]
+
+
+# --- reference-speed estimator ------------------------------------------------------------------
+
+
+@nb.njit(cache=True, error_model="numpy")
+def estimator_init(est, v_wheel, v_true, sp):
+    """Start the estimator at the fastest wheel's speed ``v_wheel`` [m/s] (the wheels roll
+    freely before the stop) with the standard deviation :data:`SPEED_SIGMA0`, the bias
+    uncertainty :data:`BIAS_PRIOR`; ``v_true`` starts the accelerometer's mean."""
+    est[X_V] = v_wheel
+    est[X_B] = 0.0
+    est[X_P00] = sp[S_PV0] * sp[S_PV0]
+    est[X_P01] = 0.0
+    est[X_P11] = sp[S_BPRIOR] * sp[S_BPRIOR]
+    est[X_VPREV] = v_true
+    est[X_DMEAS] = 0.0
+    est[X_VW] = v_wheel
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
+    """One sample of the reference-speed filter; returns the speed estimate [m/s].
+
+    A Kalman filter on the speed ``v`` and the accelerometer bias ``b`` (prior
+    :data:`BIAS_PRIOR`, a random walk). A wheel slower than the estimate may be slipping,
+    so it corrects ``v`` only and leaves ``b`` alone (a Schmidt-Kalman "consider" update:
+    ``b`` enters the covariance but is not learnt from it), otherwise the slip of a braked
+    tyre would be learnt as bias; a wheel faster than the estimate by more than the gate
+    says the estimate is low, which slip cannot explain, and updates both. Predict
+    ``v- = v - T clip(d_m - b, d_min, d_max)``,
+    ``P- = F P F' + diag(T^2 s_a^2, q_b T)`` with ``F = [[1, T], [0, 1]]``. Correct with the
+    fastest wheel ``v_w`` (standard deviation ``s = s_rel v + s_abs``) unless it is below the
+    prediction by more than the gate ``min(k sqrt(P_vv + s^2), gate_slip v + k s)``: a
+    slower wheel is slipping and carries no speed information. Finally ``v >= v_w - k_lb s``
+    (no wheel is faster than the braking vehicle) and ``v >= 0``. With every wheel slipping
+    or locked the estimate is the integrated accelerometer, its deceleration bounded by
+    ``[d_min, d_max]``.
+    """
+    # predict
+    b = est[X_B]
+    dd = min(max(d_meas - b, sp[S_DMIN]), sp[S_DMAX])
+    v = est[X_V] - ts * dd
+    sa = sp[S_ANOISE]
+    p00 = est[X_P00] + 2.0 * ts * est[X_P01] + ts * ts * (est[X_P11] + sa * sa)
+    p01 = est[X_P01] + ts * est[X_P11]
+    p11 = est[X_P11] + sp[S_QB] * ts
+    # correct with the fastest wheel while it is not slipping
+    vp = max(v, 0.0)
+    sw = sp[S_WREL] * vp + sp[S_WABS]
+    s = p00 + sw * sw
+    gate = min(sp[S_GATE] * math.sqrt(s), sp[S_SGATE] * vp + sp[S_GATE] * sw)
+    e = v_wheel - v
+    if v_free >= 0.0:
+        # a wheel rolling freely (its brake released, settled) measures the speed: the
+        # full update, both ways, gated only against outliers
+        e = v_free - v
+        if abs(e) < sp[S_GATE] * math.sqrt(s):
+            k0 = p00 / s
+            v += k0 * e
+            p00 *= 1.0 - k0
+            p01 *= 1.0 - k0
+    elif e > -gate:
+        k0 = p00 / s
+        v += k0 * e
+        if e > sp[S_GATE] * math.sqrt(s):
+            # a wheel clearly faster than the estimate: the estimate is low, which slip
+            # cannot explain; learn the bias from it (the full update)
+            k1 = p01 / s
+            b = min(max(b + k1 * e, -sp[S_BMAX]), sp[S_BMAX])
+            p11 -= k1 * p01
+        p00 *= 1.0 - k0
+        p01 *= 1.0 - k0
+    v = max(v, v_wheel - sp[S_LB] * sw, 0.0)
+    est[X_V] = v
+    est[X_B] = b
+    est[X_P00] = p00
+    est[X_P01] = p01
+    est[X_P11] = p11
+    est[X_DMEAS] = d_meas
+    est[X_VW] = v_wheel
+    return v
+
+
+@nb.njit(cache=True, error_model="numpy")
+def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
+    """One control sample of the realistic sensing; returns the speed estimate [m/s].
+
+    Writes the encoder speeds into ``om_in`` [rad/s]; the accelerometer reads the body's
+    mean deceleration over the last sample, ``(v_{k-1} - v_k) / T`` (an integrate-and-dump
+    anti-aliasing filter), with the pitch angle ``x[ip]``; the estimator fuses it with the
+    fastest wheel ``max_w omega_w R_w`` and the fastest freely rolling one (brake current
+    below :data:`RELEASE_CURRENT` of ``I_max`` for :data:`RELEASE_SETTLE`). At the first
+    sample (``k == 0``) the estimate is its initial value.
+    """
+    n = om_in.size
+    v_wheel = 0.0
+    v_free = -1.0
+    for w in range(n):
+        om_in[w] = encoder_speed(enc, w, t, sp)
+        v_wheel = max(v_wheel, om_in[w] * wp[w, WP_R])
+        if equivalent_current(bp, w, x[2 + n + w]) < sp[S_REL] * bp[w, BP_IMAX]:
+            enc[w, E_FREE] += ts
+            if enc[w, E_FREE] > sp[S_SETTLE]:
+                v_free = max(v_free, om_in[w] * wp[w, WP_R])
+        else:
+            enc[w, E_FREE] = 0.0
+    if k == 0:
+        est[X_VPREV] = x[0]
+        return est[X_V]
+    decel = (est[X_VPREV] - x[0]) / ts
+    est[X_VPREV] = x[0]
+    d_meas = accel_reading(decel, x[ip], sp, k)
+    return estimator_update(est, d_meas, v_wheel, v_free, ts, sp)
