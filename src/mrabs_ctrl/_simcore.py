@@ -28,6 +28,7 @@ from ._simsteps import (
 )
 from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC
 from .controllers.protocol import N_MEAS
+from .pitchguard import P_COMBINED, P_PROTECT, guard_caps
 from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
 from .vehicle.core import (
     AUX_FZ,
@@ -111,6 +112,8 @@ def run_stop(
     opts,
     noise,
     sp,
+    gp,
+    gs,
     rec,
 ):
     """Run one stop in place.
@@ -141,6 +144,12 @@ def run_stop(
         Packed sensing (:func:`mrabs_ctrl.sensing.pack_sensing`): ``sp[S_MODE] == 1`` runs
         the realistic sensing (encoders, accelerometer, speed estimate), else the controllers
         see the true body speed and the ideal (or ``opts[O_TEETH]``-tooth) wheel speeds.
+    gp : ndarray, shape (N_GP,)
+        Packed combined braking and pitch protection (:func:`mrabs_ctrl.pitchguard.pack_guard`);
+        when either is on, :func:`mrabs_ctrl.pitchguard.guard_caps` sets the per-wheel
+        demand cap of each control sample.
+    gs : ndarray, shape (N_GS,)
+        Guard state and its time counters, updated in place.
     rec : ndarray, shape (n_rec_max, R_BASE + R_PER_WHEEL * n)
         Recorded samples (``R_*`` layout of :mod:`mrabs_ctrl._simsteps`).
 
@@ -179,6 +188,8 @@ def run_stop(
     aux_ = np.zeros((n, N_AUX_PER_WHEEL))
     u_ = np.zeros(n)
     cmd_ = np.zeros(n)
+    cap_ = np.zeros(n)  # per-wheel demand cap of the guard (mrabs_ctrl.pitchguard)
+    guard = gp[P_COMBINED] == 1.0 or gp[P_PROTECT] == 1.0
     # reference-count-free views for the hot loop (see _borrow)
     k1 = _borrow(k1_)
     k4 = _borrow(k4_)
@@ -257,6 +268,27 @@ def run_stop(
             active = v_sig > v_cut
             first = active and not was_active
             frac = 1.0 if ramp <= 0.0 else min(t / ramp, 1.0)
+            dem_cap = demand
+            if guard:  # combined braking / pitch protection: per-wheel caps, ramp included
+                guard_caps(
+                    cap_,
+                    demand,
+                    frac,
+                    gs,
+                    gp,
+                    x,
+                    om_in,
+                    v_sig,
+                    est_,
+                    realistic,
+                    vp,
+                    wp,
+                    bp,
+                    t_ctrl,
+                    k,
+                )
+                dem_cap = cap_
+                frac = 1.0
             ref_step = opts[O_REFSTEP] if t >= opts[O_REFSTEP_T] else 0.0
             bad = control_sample(
                 kernel,
@@ -272,7 +304,7 @@ def run_stop(
                 bp,
                 noise,
                 use_noise,
-                demand,
+                dem_cap,
                 seg_ref[seg],
                 ref_step,
                 t,
@@ -344,5 +376,5 @@ def run_stop(
     # keep the owners of the borrowed views alive to the end (numba frees after last use)
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
-    keep += renc_.size + est_.size + om_in_.size
+    keep += renc_.size + est_.size + om_in_.size + cap_.size
     return n_rec, status, bad, t + 0.0 * keep

@@ -204,8 +204,13 @@ def compute_metrics(
     status: str | None = None,
     scenario: Scenario,
     design: Design,
+    guard_times: tuple[float, float] = (0.0, 0.0),
 ) -> dict[str, Any]:
     """Metrics of one stop.
+
+    ``guard_times``: the time the pitch protection held the front brake's demand cap below
+    the driver's demand, and the time the rear wheel showed unloading [s]
+    (:mod:`mrabs_ctrl.pitchguard`; counted by the simulator).
 
     Returns
     -------
@@ -227,7 +232,9 @@ def compute_metrics(
         ``time_to_first_slip_peak`` [s] (first real overshoot peak, NaN if none),
         ``speed_estimate_rms`` [m/s] (RMS of the controllers' body-speed signal ``v_est``
         minus the true speed while ABS is active: 0 with ideal sensing, whose signal is the
-        true speed; NaN when ABS was never active), and
+        true speed; NaN when ABS was never active), ``front_cap_time`` [s] (time the pitch
+        protection limited the front brake's demand cap; 0 when it is off),
+        ``rear_unload_time`` [s] (time the protection saw the rear wheel unloading), and
         ``per_wheel`` → name → the per-wheel subset.
     """
     n = plant.n_wheels
@@ -322,6 +329,8 @@ def compute_metrics(
         "min_rear_load": float(np.min(res["rear_load_balance"])) if n > 1 else math.nan,
         "max_pitch": max(float(np.max(res["pitch"], initial=0.0)), float(xf[ip])),
         "pitch_over": pitch_over,
+        "front_cap_time": float(guard_times[0]),
+        "rear_unload_time": float(guard_times[1]),
         "landing_energy": float(xf[ip + 2]),
         "status": status if status is not None else ("stopped" if stopped else "timeout"),
         "energy_closure_error": float(closure),

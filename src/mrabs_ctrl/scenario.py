@@ -19,6 +19,7 @@ import numpy as np
 
 from .design.params import Design, G
 from .errors import DesignError
+from .pitchguard import GUARD_MODES
 from .scenario_checks import (
     MAX_ACCEL_BIAS,
     MAX_ACCEL_NOISE,
@@ -116,6 +117,16 @@ class Scenario:
         Realistic sensing: accelerometer residual bias [m/s^2] (deceleration positive).
     accel_noise : float
         Realistic sensing: accelerometer noise per control sample, std [m/s^2].
+    pitch_protection : str
+        ``"on"``: the front brake's demand cap keeps the sensed deceleration below the
+        rear-lift limit (:mod:`mrabs_ctrl.pitchguard`); ``"off"``: no limit. Resolved from
+        ``None``: on for a motorcycle, off for the quarter car (where it changes nothing).
+    combined_braking : str
+        ``"on"``: the driver's demand is shared front/rear by the estimated load transfer
+        (:mod:`mrabs_ctrl.pitchguard`); ``"off"``: each wheel gets its own demand. Resolved
+        from ``None``: the same as ``pitch_protection``.
+    pitch_rate_sensor : bool
+        A pitch-rate sensor is fitted and feeds the pitch protection (default ``False``).
     """
 
     speed: float
@@ -145,6 +156,9 @@ class Scenario:
     encoder_jitter: float
     accel_bias: float
     accel_noise: float
+    pitch_protection: str = "off"
+    combined_braking: str = "off"
+    pitch_rate_sensor: bool = False
 
     def slip_references(self, n_wheels: int) -> np.ndarray:
         """Slip reference per road segment and wheel, shape (n_roads, n_wheels)."""
@@ -190,12 +204,17 @@ def make_scenario(
     encoder_jitter: float = EDGE_JITTER,
     accel_bias: float = ACCEL_BIAS,
     accel_noise: float = ACCEL_NOISE,
+    pitch_protection: str | None = None,
+    combined_braking: str | None = None,
+    pitch_rate_sensor: bool = False,
 ) -> Scenario:
     """Validate a scenario; every problem raises :class:`~mrabs_ctrl.DesignError` up front.
 
     Parameters are those of :class:`Scenario`; ``road`` defaults to the design's road,
-    ``brake`` to the design's brake, ``t_max`` to three times the locked-wheel stopping
-    time on the slipperiest road plus 10 s.
+    ``brake`` to the design's brake, ``pitch_protection`` to ``"on"`` for a motorcycle
+    (``"off"`` for the quarter car), ``combined_braking`` to ``pitch_protection``,
+    ``t_max`` to three times the locked-wheel stopping time on the slipperiest road plus
+    10 s.
 
     Besides each value's type and range (``speed <=`` :data:`~mrabs_ctrl.tyre.MAX_SPEED`,
     ``plant_step`` at most :data:`MAX_SAMPLE_TIME` and the fastest actuator time constant,
@@ -320,6 +339,18 @@ def make_scenario(
     a_noise = _finite(
         "accel_noise", accel_noise, lo=0.0, lo_open=False, hi=MAX_ACCEL_NOISE, unit="m/s^2"
     )
+    guard = {}
+    for name, value, default in (
+        ("pitch_protection", pitch_protection, "on" if n > 1 else "off"),
+        ("combined_braking", combined_braking, None),
+    ):
+        if value is None:
+            value = default if default is not None else guard["pitch_protection"]
+        if not isinstance(value, str) or value not in GUARD_MODES:
+            raise _bad(name, value, "choose 'on' or 'off' (or None: on for a motorcycle)")
+        guard[name] = value
+    if not isinstance(pitch_rate_sensor, bool):
+        raise _bad("pitch_rate_sensor", pitch_rate_sensor, "give True or False")
     rec = _whole("record_every", record_every, 1)
     the_seed = _whole("seed", seed, 0)
     v_eps = _finite("v_eps", v_eps, lo=0.0, hi=MAX_V_EPS, unit="m/s", why="the default is 0.1 m/s")
@@ -376,6 +407,9 @@ def make_scenario(
         encoder_jitter=jitter,
         accel_bias=a_bias,
         accel_noise=a_noise,
+        pitch_protection=guard["pitch_protection"],
+        combined_braking=guard["combined_braking"],
+        pitch_rate_sensor=pitch_rate_sensor,
     )
     _check_work(design, scen)
     return scen

@@ -31,6 +31,7 @@ from .brake import actuator_state
 from .controllers.protocol import Controller
 from .design.params import Design
 from .errors import DesignError, InputError, SimulationError
+from .pitchguard import G_CAPTIME, G_UNLOADTIME, N_GS, pack_guard
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
 from .vehicle.core import VP_G, VP_SIN, state_size
@@ -169,6 +170,7 @@ class _Prepared:
     opts: np.ndarray
     noise: np.ndarray
     sp: np.ndarray
+    gp: np.ndarray
     n_rec_max: int
 
 
@@ -222,6 +224,16 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         g=float(plant.vp[VP_G]),
         grade=math.asin(float(plant.vp[VP_SIN])),
     )
+    gp = pack_guard(
+        plant.vp,
+        plant.wp,
+        plant.bp,
+        protection=scen.pitch_protection == "on",
+        combined=scen.combined_braking == "on",
+        pitch_rate_sensor=scen.pitch_rate_sensor,
+        abs_cutoff=scen.abs_cutoff,
+        sample_time=scen.sample_time,
+    )
     return _Prepared(
         ctrl,
         plant,
@@ -235,15 +247,17 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         opts,
         noise,
         sp,
+        gp,
         n_rec_max,
     )
 
 
-def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float]:
+def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float, np.ndarray]:
     n = p.plant.n_wheels
     rec = np.empty((p.n_rec_max, steps.R_BASE + steps.R_PER_WHEEL * n))
     x = p.x0.copy()
     cstate = np.ascontiguousarray(p.ctrl.init())
+    gs = np.zeros(N_GS)
     n_rec, status, bad, t_end = core.run_stop(
         p.ctrl.kernel,
         p.ctrl.gains,
@@ -260,15 +274,17 @@ def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float]:
         p.opts,
         p.noise,
         p.sp,
+        p.gp,
+        gs,
         rec,
     )
-    return rec, x, n_rec, status, bad, t_end
+    return rec, x, n_rec, status, bad, t_end, gs
 
 
 def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
     from .metrics import compute_metrics
 
-    rec, x, n_rec, status, bad, t_end = out
+    rec, x, n_rec, status, bad, t_end, gs = out
     n = p.plant.n_wheels
     names = p.plant.wheel_names
     if status == core.ST_NONFINITE:
@@ -336,6 +352,7 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
         plant=p.plant,
         scenario=p.scen,
         design=design,
+        guard_times=(float(gs[G_CAPTIME]), float(gs[G_UNLOADTIME])),
     )
     for a in res.values():
         a.setflags(write=False)
