@@ -94,7 +94,9 @@ __all__ = [
     "PITCH_RATE_TIME",
     "UNLOAD_SLIP",
     "guard_caps",
+    "overdrive_gain",
     "pack_guard",
+    "pitch_rate_gain",
     "share_loads",
 ]
 
@@ -289,8 +291,3 @@ def pack_guard(
     gp[P_UNLOAD] = UNLOAD_SLIP
     gp[P_VCUT] = abs_cutoff
     return gp
-
-
-def guarded(gp: np.ndarray) -> bool:
-    """Whether the packed options ``gp`` change any cap."""
-    return bool(gp[P_COMBINED] == 1.0 or gp[P_PROTECT] == 1.0)

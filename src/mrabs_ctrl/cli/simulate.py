@@ -41,6 +41,8 @@ _UNITS = {
     "landing_energy": "J",
     "energy_closure_error": "-",
     "speed_estimate_rms": "m/s",
+    "front_cap_time": "s",
+    "rear_unload_time": "s",
 }
 
 
@@ -124,6 +126,20 @@ def register(sub: Any) -> None:
         help="what the controllers see: the true body speed (ideal, the default) or "
         "toothed-ring encoders, an accelerometer and a reference-speed estimate (realistic)",
     )
+    p.add_argument(
+        "--pitch-protection",
+        default=None,
+        metavar="on|off",
+        help="motorcycle: limit the front brake so the sensed deceleration stays below the "
+        "rear-lift limit (default: on for a motorcycle, off for the quarter car)",
+    )
+    p.add_argument(
+        "--combined-braking",
+        default=None,
+        metavar="on|off",
+        help="motorcycle: share the driver's demand front/rear by the estimated load "
+        "transfer (default: as --pitch-protection)",
+    )
     p.add_argument("--seed", type=int, default=0, help="noise, jitter and accelerometer seed")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument(
@@ -187,6 +203,8 @@ def _run(args: argparse.Namespace) -> int:
         wheel_speed_noise=args.noise,
         seed=args.seed,
         sensing=args.sensing,
+        pitch_protection=args.pitch_protection,
+        combined_braking=args.combined_braking,
     )
     make_scenario(design, **scenario)  # every option checked before the controller's design
     # a controller given by name is designed for the brake it drives (as compare_brakes does)
