@@ -234,8 +234,9 @@ def test_scenario_needs_a_design():
 
 def test_a_pitch_over_is_reported_with_its_reason(tmp_path, capsys):
     """A sport geometry (a = 0.55 m, h = 0.65 m) on dry asphalt with the driver's full demand
-    flips over: the table says ``pitch_over`` and why the efficiency is n/a; the JSON has
-    ``status`` and a null efficiency."""
+    and ``--pitch-protection off`` flips over: the table says ``pitch_over`` and why the
+    efficiency is n/a; the JSON has ``status`` and a null efficiency. (With the protection,
+    the default, it stops: tests/test_pitchguard.py.)"""
     from mrabs_ctrl.design.write import design_toml
 
     toml = design_toml(load_design("motorcycle"))
@@ -247,6 +248,7 @@ def test_a_pitch_over_is_reported_with_its_reason(tmp_path, capsys):
     path.write_text(toml, encoding="utf-8")
     assert load_design(path).vehicle.geometry.cg_height == 0.65
     args = ["simulate", str(path), "--controller", "none", "--road", "asphalt_dry"]
+    args += ["--pitch-protection", "off"]
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "pitch_over" in out and "note: pitch_over" in out

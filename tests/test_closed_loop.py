@@ -262,12 +262,21 @@ def _key(vehicle: str, name: str, road: str, scen: dict[str, Any]) -> tuple:
     return (vehicle, name, road, tuple(sorted((k, repr(v)) for k, v in scen.items())))
 
 
+UNPROTECTED = {"pitch_protection": "off"}
+"""The matrix measures the slip controllers against the actuator ceiling, a point-mass stop
+that brakes up to the full rear-lift limit; the motorcycle's pitch protection (on by default,
+docs/model.md#combined-braking-and-pitch-protection) deliberately keeps 5 % below that limit,
+so the matrix runs without it (the protected stops: tests/test_pitchguard.py and
+:func:`test_motorcycle_dry_asphalt_rear_lift`)."""
+
+
 def stops(
     vehicle: str, name: str, roads: tuple[str, ...], speed: float = SPEED, **scen: Any
 ) -> list[SimResult]:
-    """One stop per road from ``speed`` [m/s], controller built for that road; cached."""
+    """One stop per road from ``speed`` [m/s], controller built for that road; cached
+    (pitch protection off unless ``scen`` says otherwise: :data:`UNPROTECTED`)."""
     d = design(vehicle)
-    scen = dict(scen, speed=speed)
+    scen = dict(UNPROTECTED, **scen, speed=speed)
     todo = [r for r in roads if _key(vehicle, name, r, scen) not in _CACHE]
     if todo:
         ctrls = [controller(vehicle, name, r, brake=scen.get("brake", "mr")) for r in todo]
@@ -295,14 +304,14 @@ def _matrix_group(vehicle: str, roads: tuple[str, ...]) -> None:
             names = [n for n in MATRIX_CONTROLLERS if (vehicle, n, road) not in NOT_DESIGNED]
             cells = [(n, kmh) for n in names for kmh in SPEEDS_KMH]
             ctrls = {n: controller(vehicle, n, road) for n in names}
-            scens = [dict(road=road, speed=kmh * KMH) for _, kmh in cells]
+            scens = [dict(UNPROTECTED, road=road, speed=kmh * KMH) for _, kmh in cells]
             job = pool.submit(
                 simulate_batch, d, [ctrls[n] for n, _ in cells], scens, workers=WORKERS
             )
             pending.append((road, cells, job))
         for road, cells, job in pending:
             for (n, kmh), res in zip(cells, job.result(), strict=True):
-                _CACHE[_key(vehicle, n, road, dict(speed=kmh * KMH))] = res
+                _CACHE[_key(vehicle, n, road, dict(UNPROTECTED, speed=kmh * KMH))] = res
 
 
 def cell(vehicle: str, name: str, road: str, kmh: float) -> SimResult:
@@ -324,7 +333,7 @@ def oracle_stop(vehicle: str, name: str, road: str, kmh: float = 100.0) -> SimRe
     if key not in _CACHE:
         d = oracle_design(vehicle)
         ctl = controller(vehicle, name, road, True)
-        scen = dict(road=road, speed=kmh * KMH, plant_step=ORACLE_STEP)
+        scen = dict(UNPROTECTED, road=road, speed=kmh * KMH, plant_step=ORACLE_STEP)
         _CACHE[key] = simulate_batch(d, ctl, [scen], workers=1)[0]
     return _CACHE[key]
 
@@ -642,7 +651,12 @@ def test_ramp_ceiling_on_dry_asphalt() -> None:
     i_eq = linearize(d, speed=SPEED, slip=lam, road=road).operating_point.current
     oracle = make_controller("constant", d, current=i_eq)
     ramped, instant = simulate_batch(
-        d, oracle, [dict(road=road, speed=SPEED), dict(road=road, speed=SPEED, ramp_time=0.0)]
+        d,
+        oracle,
+        [
+            dict(UNPROTECTED, road=road, speed=SPEED),
+            dict(UNPROTECTED, road=road, speed=SPEED, ramp_time=0.0),
+        ],
     )
     bang = cell(vehicle, "bang_bang", road, 100.0)
     c_ramp, c_inst = ceiling(vehicle, road), ceiling(vehicle, road, ramp_time=0.0)
@@ -684,7 +698,8 @@ def test_motorcycle_dry_asphalt_rear_lift(name: str) -> None:
     rear is reported lifted exactly when the balance's rear load is negative; the designed
     controllers, braking at 0.9 x the peak slip where mu g > g a/h, lift it; without ABS the
     locked front slides at mu(1) = 0.76 g < g a/h and the rear never lifts after the lock;
-    and the invariants.
+    and the invariants. All that with the pitch protection off (:data:`UNPROTECTED`); with
+    it, the default, the rear is up at most 0.1 s and the front still never locks.
     """
     res = cell("motorcycle", name, "asphalt_dry", 100.0)
     m = res.metrics
@@ -713,6 +728,13 @@ def test_motorcycle_dry_asphalt_rear_lift(name: str) -> None:
     else:
         assert pw["front"]["lock_time"] == 0.0, f"{name} locks the front wheel"
     check_invariants(res)
+    # with the pitch protection (the default since issue 12) the same stop never lifts the
+    # rear longer than 0.1 s, and the front still never locks under ABS
+    on = stops("motorcycle", name, ("asphalt_dry",), pitch_protection="on")[0]
+    assert on.metrics["rear_lift_time"] <= 0.1
+    if name != "none":
+        assert on.metrics["per_wheel"]["front"]["lock_time"] == 0.0
+    check_invariants(on)
     check_current(res)
 
 

@@ -72,13 +72,16 @@ def pulse(front: float, until: float, then: float) -> Controller:
 def test_sport_geometry_pitches_over_under_full_front_current() -> None:
     """Front-only braking at full current on dry asphalt: mu* = 1.17 > a/h, so the front
     tyre's force tips the body about the front contact until the CG passes over it. The run
-    ends ``pitch_over``, which is not a stop (efficiency NaN, with the reason)."""
+    ends ``pitch_over``, which is not a stop (efficiency NaN, with the reason). The plant's
+    own physics: the pitch protection (on by default) is off."""
     geo = SPORT.vehicle.geometry
     assert geo is not None
     th_po = math.atan2(geo.cg_to_front, geo.cg_height)
     assert geo.cg_to_front / geo.cg_height < get_road("asphalt_dry").peak_mu
     for design in (SPORT, fast_actuator(SPORT)):
-        res = simulate(design, constant(20.0, 0.0), road="asphalt_dry", speed=SPEED)
+        res = simulate(
+            design, constant(20.0, 0.0), road="asphalt_dry", speed=SPEED, pitch_protection="off"
+        )
         m = res.metrics
         assert res.status == "pitch_over" and m["status"] == "pitch_over"
         assert not res.stopped and m["pitch_over"]
@@ -95,12 +98,15 @@ def test_sport_geometry_pitches_over_under_full_front_current() -> None:
 
 def test_no_run_lifts_when_a_over_h_exceeds_the_peak_friction() -> None:
     """a/h = 1.36 is above every preset road's peak plus rolling resistance: the ground
-    forces' moment never beats the weight's, whatever the brakes do."""
+    forces' moment never beats the weight's, whatever the brakes do (pitch protection off:
+    the plant's own physics)."""
     geo = LOW.vehicle.geometry
     assert geo is not None
     assert geo.cg_to_front / geo.cg_height > max(get_road(r).peak_mu for r in ROADS) + 0.05
     ctrls = [constant(20.0, 0.0), constant(20.0, 20.0), "none", "bang_bang", "rule_based"]
-    scen = [dict(road=r, speed=SPEED) for r in ("asphalt_dry", "concrete_dry")]
+    scen = [
+        dict(road=r, speed=SPEED, pitch_protection="off") for r in ("asphalt_dry", "concrete_dry")
+    ]
     for c in ctrls:
         for res in simulate_batch(LOW, c, scen):
             m = res.metrics
@@ -114,16 +120,17 @@ def test_no_run_lifts_when_a_over_h_exceeds_the_peak_friction() -> None:
 def test_efficiency_at_most_one_on_the_sport_geometry(road: str) -> None:
     """Whenever a stop of the sport geometry stops (no pitch-over) its efficiency is at most
     1: constant currents front-only and on both wheels, the driver alone, both baselines,
-    and releases of the front brake that lift and land the rear (fast actuator)."""
+    and releases of the front brake that lift and land the rear (fast actuator). Pitch
+    protection off, so that these runs lift (with it on, tests/test_pitchguard.py)."""
     runs = simulate_batch(
         SPORT,
         [constant(8.0, 0.0), constant(14.0, 6.0), constant(20.0, 20.0), "none", "bang_bang"],
-        [dict(road=road, speed=SPEED)] * 5,
+        [dict(road=road, speed=SPEED, pitch_protection="off")] * 5,
     )
     runs += simulate_batch(
         fast_actuator(SPORT),
         [pulse(20.0, 0.25, 3.0), pulse(20.0, 0.3, 3.0), "rule_based"],
-        [dict(road=road, speed=60.0 / 3.6)] * 3,
+        [dict(road=road, speed=60.0 / 3.6, pitch_protection="off")] * 3,
     )
     stopped = 0
     for res in runs:
@@ -140,9 +147,12 @@ def test_efficiency_at_most_one_on_the_sport_geometry(road: str) -> None:
 def test_lift_and_landing_close_the_energy_balance() -> None:
     """A front pulse on the fast sport bike lifts the rear and lands it: the landing loses
     energy (booked), and the closure including the pitch's kinetic and potential energy
-    holds to 1e-6; leaving those terms out breaks it by orders of magnitude."""
+    holds to 1e-6; leaving those terms out breaks it by orders of magnitude (pitch
+    protection off: it would keep the rear down)."""
     design = fast_actuator(SPORT)
-    res = simulate(design, pulse(20.0, 0.3, 3.0), road="asphalt_dry", speed=60.0 / 3.6)
+    res = simulate(
+        design, pulse(20.0, 0.3, 3.0), road="asphalt_dry", speed=60.0 / 3.6, pitch_protection="off"
+    )
     m = res.metrics
     assert res.status == "stopped"
     assert m["max_pitch"] > 0.05 and m["landing_energy"] > 0.0

@@ -79,8 +79,8 @@ def time_to_budget(design, brake: str) -> float:
     wb = design.brakes[0]
     if brake == "hydraulic":
         h = wb.hydraulic
-        p_full = min(float(mr_field_torque_kernel(plant.bp, 0, wb.mr.driver.i_max)), 1e300)
-        p_full = min(p_full / h.torque_gain, h.p_max)
+        p_full = float(mr_field_torque_kernel(plant.bp, 0, wb.mr.driver.i_max))
+        p_full = min(p_full / h.torque_gain, h.p_max)  # the pressure of a full command
         return ramp + h.delay + h.lag * math.log(p_full / (p_full - t_b / h.torque_gain))
     i_b = float(mr_current_of_torque(plant.bp, 0, t_b))
     t, cur, _ = coil_step_response(wb, wb.mr.driver.i_max, 1.0, dt=1e-5)
@@ -173,18 +173,20 @@ def test_combined_braking_shares_the_demand_by_the_static_load_transfer():
     assert binds > res.t.size // 2
 
 
-@pytest.mark.parametrize("option", ["on", "off", None])
-def test_the_quarter_car_is_unchanged_by_the_option(quarter_car, option):
+def test_the_quarter_car_is_unchanged_by_the_option(quarter_car):
     """One wheel has no load transfer and no pitch: every value of the options gives the
     stop of the default (bit for bit), and the protection never limits."""
     ctrl = make_controller("pid", quarter_car, road="asphalt_wet")
     common = dict(road="asphalt_wet", speed=SPEED)
     ref = simulate(quarter_car, ctrl, **common)
-    res = simulate(quarter_car, ctrl, pitch_protection=option, combined_braking=option, **common)
-    assert ref.scenario.pitch_protection == "off"
-    np.testing.assert_array_equal(res.s, ref.s)
-    np.testing.assert_array_equal(res.i_cmd, ref.i_cmd)
-    assert res.metrics["front_cap_time"] == 0.0 == res.metrics["rear_unload_time"]
+    assert ref.scenario.pitch_protection == "off" == ref.scenario.combined_braking
+    for option in ("on", "off", None):
+        res = simulate(
+            quarter_car, ctrl, pitch_protection=option, combined_braking=option, **common
+        )
+        np.testing.assert_array_equal(res.s, ref.s)
+        np.testing.assert_array_equal(res.i_cmd, ref.i_cmd)
+        assert res.metrics["front_cap_time"] == 0.0 == res.metrics["rear_unload_time"]
 
 
 def _caps(design, *, f=0.0, theta_dot=0.0, rear_slip=0.0, rate=False, v=SPEED):
