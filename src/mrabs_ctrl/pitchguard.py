@@ -53,6 +53,7 @@ References
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -65,6 +66,7 @@ from .brake import (
     mr_current_of_torque,
     mr_field_torque_kernel,
 )
+from .coil_drive import actuator_lag
 from .sensing_layout import X_B, X_DMEAS
 from .vehicle.core import (
     VP_A,
@@ -94,6 +96,7 @@ __all__ = [
     "PITCH_RATE_TIME",
     "UNLOAD_SLIP",
     "guard_caps",
+    "guard_of",
     "overdrive_gain",
     "pack_guard",
     "pitch_rate_gain",
@@ -251,8 +254,6 @@ def overdrive_gain(vp: np.ndarray, wp: np.ndarray, bp: np.ndarray, sample_time: 
     slow coil (``tau_a`` 0.1-0.3 s) is overdriven towards the budget and held there, a fast
     hydraulic actuator with its delay gets the feed-forward budget itself (``K = 1``).
     """
-    from .coil_drive import actuator_lag
-
     r_f = float(wp[0, WP_R])
     f_lim = LIFT_FACTOR * float(vp[VP_G] * vp[VP_COS] * vp[VP_A] / vp[VP_H])
     i_b = float(mr_current_of_torque(bp, 0, r_f * float(vp[VP_M]) * f_lim))
@@ -291,3 +292,17 @@ def pack_guard(
     gp[P_UNLOAD] = UNLOAD_SLIP
     gp[P_VCUT] = abs_cutoff
     return gp
+
+
+def guard_of(vp: np.ndarray, wp: np.ndarray, bp: np.ndarray, scen: Any) -> np.ndarray:
+    """:func:`pack_guard` with the options of a :class:`~mrabs_ctrl.scenario.Scenario`."""
+    return pack_guard(
+        vp,
+        wp,
+        bp,
+        protection=scen.pitch_protection == "on",
+        combined=scen.combined_braking == "on",
+        pitch_rate_sensor=scen.pitch_rate_sensor,
+        abs_cutoff=scen.abs_cutoff,
+        sample_time=scen.sample_time,
+    )

@@ -31,7 +31,7 @@ from .brake import actuator_state
 from .controllers.protocol import Controller
 from .design.params import Design
 from .errors import DesignError, InputError, SimulationError
-from .pitchguard import G_CAPTIME, G_UNLOADTIME, N_GS, pack_guard
+from .pitchguard import G_CAPTIME, G_UNLOADTIME, N_GS, guard_of
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
 from .vehicle.core import VP_G, VP_SIN, state_size
@@ -224,16 +224,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         g=float(plant.vp[VP_G]),
         grade=math.asin(float(plant.vp[VP_SIN])),
     )
-    gp = pack_guard(
-        plant.vp,
-        plant.wp,
-        plant.bp,
-        protection=scen.pitch_protection == "on",
-        combined=scen.combined_braking == "on",
-        pitch_rate_sensor=scen.pitch_rate_sensor,
-        abs_cutoff=scen.abs_cutoff,
-        sample_time=scen.sample_time,
-    )
+    gp = guard_of(plant.vp, plant.wp, plant.bp, scen)
     return _Prepared(
         ctrl,
         plant,
