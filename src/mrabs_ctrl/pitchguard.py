@@ -4,38 +4,39 @@
 Once per control sample, before the slip controllers run, :func:`guard_caps` turns the
 driver's ramped demand into the upper bound each wheel's command is clipped to. It reads
 only what an ECU senses: the longitudinal specific force ``f`` (the bias-corrected
-accelerometer of :mod:`mrabs_ctrl.sensing` with realistic sensing, the true body
-deceleration with ideal sensing), the brakes' own field-equivalent currents, the wheel
-speeds and, when the design's rider fits one, a pitch-rate sensor. Never the true loads
-or the pitch angle.
+accelerometer of :mod:`mrabs_ctrl.sensing` with realistic sensing, the true mean body
+deceleration less gravity along the road with ideal sensing), the brakes' own
+field-equivalent currents, the wheel speeds, the body-speed signal and, when the scenario
+fits one (``pitch_rate_sensor``), a pitch-rate sensor. Never the true loads or the pitch
+angle.
 
 *Combined braking.* The driver's demanded braking force ``F_d = sum_w T_w(i_dem,w) / R_w``
 (``T_w`` the brake's static torque-current map, :func:`mrabs_ctrl.brake.mr_field_torque_kernel`,
 ``i_dem,w`` the ramped demand of wheel ``w``) is shared in proportion to the estimated
-static loads ``Fz_f = m (g b + f h) / L``, ``Fz_r = m (g a - f h) / L`` (both clipped to
-``[0, W]``, ``W = m g cos(grade)``): ``F_w = min(F_d Fz_w / W, T_w(i_dem,w) / R_w)``. A
-wheel never gets more than its own ramped demand, so the driver's demand still bounds every
-command (and the demand-limited ideal stays a bound on the distance, efficiency <= 1);
-combined braking takes braking away from the wheel whose estimated load share is below
-its lever's share, typically the unloading rear. Each share is turned back into a
-command current with the inverse static map (:func:`mrabs_ctrl.brake.mr_current_of_torque`).
+static loads (:func:`share_loads`; without drag ``Fz_f = m (g b + f h) / L``, ``Fz_r = m
+(g a - f h) / L``): ``F_w = min(F_d Fz_w / W, T_w(i_dem,w) / R_w)``. A wheel never gets
+more than its own ramped demand, so the driver's demand still bounds every command (and the
+demand-limited ideal stays a bound on the distance, efficiency <= 1); combined braking
+takes braking away from the wheel whose estimated load share is below its lever's share,
+typically the unloading rear. Each share is turned back into a command current with the
+inverse static map (:func:`mrabs_ctrl.brake.mr_current_of_torque`).
 
-*Pitch protection.* The rear lifts once the ground forces reach ``m g a / h`` (plus the
-drag's moment, which only delays it; :func:`mrabs_ctrl.vehicle.rear_lift_deceleration`):
-the criterion is on the specific force ``f`` an accelerometer reads, whatever the grade.
-The front brake's torque cap keeps ``f`` below ``f_lim = k g cos(grade) a / h``::
+*Pitch protection.* The rear lifts once ``f`` reaches ``f_lift(v) = g cos(grade) a / h +
+(h_a / h) F_a(v) / m`` (the drag at ``h_a`` delays it;
+:func:`mrabs_ctrl.vehicle.rear_lift_deceleration`): the criterion is on the specific force
+an accelerometer reads, whatever the grade. The
+front brake's torque cap keeps ``f`` below ``f_lim = k f_lift(v^)`` at the ECU's speed::
 
-    T_cap,f = T_f(i_f) + (m R_f + J_f / R_f) (f_lim - f)
+    T_cap,f = T_f(i_f) + K (m R_f + J_f / R_f) (f_lim - f)
 
 the present front field torque plus the torque that moves ``f`` to ``f_lim`` (the front
 wheel's spin inertia decelerates with the body, hence ``J_f / R_f``; the brake's viscous
-torque is in both terms and cancels). It is the feed-forward budget ``R_f (m f_lim -
-F_others)`` with the other forces measured as ``m f - F_f``: no gain to tune, and the load
-transfer to the front only makes it approach ``f_lim`` from below. ``f_lim`` is lowered by
-``K_q max(theta_dot, 0)`` with a pitch-rate sensor (``K_q = I_c / (m h tau_q)``: the
-deceleration deficit that stops a rising rear, pitch inertia ``I_c = I_G + m (a^2 + h^2)``
-about the front contact, within ``tau_q``), and by a further ``(1 - k) g a / h`` while the
-rear wheel shows unloading (its ECU slip beyond :data:`UNLOAD_SLIP` with ABS active).
+torque is in both terms and cancels). With ``K = 1`` it is the feed-forward budget ``R_f
+(m f_lim - F_others)`` with the other forces measured as ``m f - F_f``; ``K > 1``
+(:func:`overdrive_gain`) drives a slow coil to that budget without overshoot. ``f_lim`` is
+lowered by ``K_q max(theta_dot, 0)`` with a pitch-rate sensor (:func:`pitch_rate_gain`),
+and by a further ``(1 - k) f_lift`` while the rear wheel shows unloading (its ECU slip
+beyond :data:`UNLOAD_SLIP` with ABS active).
 
 The quarter car (one wheel) is never guarded: both functions are the identity there
 (:func:`pack_guard` switches them off). All kernels are numba, cached on disk; they are
@@ -44,10 +45,10 @@ does not grow.
 
 References
 ----------
-.. [1] V. Cossalter, *Motorcycle Dynamics*, 2nd ed., 2006, ch. 2 (load transfer under
-   braking, rear lift at ``a_x = g a / h``) and ch. 9 (combined braking systems).
-.. [2] Robert Bosch GmbH, *Motorcycle Stability Control*, and *Automotive Handbook*,
-   chapter "Antilock braking system" (rear-wheel lift-off detection of motorcycle ABS).
+.. [1] V. Cossalter, *Motorcycle Dynamics*, 2nd ed., 2006 (load transfer under braking,
+   rear lift at ``a_x = g a / h``).
+.. [2] Robert Bosch GmbH, *Automotive Handbook*, chapter "Antilock braking system"
+   (motorcycle ABS, integral braking).
 """
 
 from __future__ import annotations
@@ -106,7 +107,7 @@ __all__ = [
 GUARD_MODES = ("on", "off")
 """Values of the scenario fields ``pitch_protection`` and ``combined_braking``."""
 LIFT_FACTOR = 0.95
-"""``k``: the protection keeps the sensed specific force below ``k g a / h`` [-].
+"""``k``: the protection keeps the sensed specific force below ``k f_lift(v)`` [-].
 
 From the error budget of the sensed ``f`` (docs/model.md#combined-braking-and-pitch-protection):
 the accelerometer bias the estimator may leave, at most its bound ``BIAS_MAX`` = 0.2 m/s^2
@@ -119,8 +120,8 @@ PITCH_RATE_TIME = 0.1
 the longest rear lift the protection accepts."""
 UNLOAD_SLIP = 0.5
 """ECU slip of the rear wheel above which it is taken as unloaded (or locking) [-]: beyond
-the friction peak of every preset road (0.03-0.35), where a loaded rear wheel under ABS
-never stays."""
+the friction peak of every preset road (0.06-0.40; ice has none), where a loaded rear
+wheel under ABS never stays."""
 
 # --- packed guard parameters --------------------------------------------------------------------
 P_COMBINED = 0  # 1.0: combined braking
