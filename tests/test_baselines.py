@@ -163,9 +163,11 @@ def test_bang_bang_lead_prevents_the_lock_the_coil_lag_causes(mc) -> None:
     matrix): the plain relay keeps applying for about tau_a after the slip has passed its
     reference and the lagging coil carries a wheel into lock; on the fast actuator of the
     same torque the plain relay does not lock (the lag is the cause), and with the lead
-    (tau_a read from the design) the slow coil does not lock either."""
+    (tau_a read from the design) the slow coil does not lock either. Pitch protection off:
+    its front cap (on by default since issue 12) would hold the plain relay's command below
+    the lock, which is not what is tested here."""
     fast = fast_actuator(mc)
-    kw = dict(road="concrete_dry", speed=20.0)
+    kw = dict(road="concrete_dry", speed=20.0, pitch_protection="off")
     plain_fast = simulate(fast, bang_bang_controller(fast, lead=0.0), **kw).metrics
     plain = simulate(mc, bang_bang_controller(mc, lead=0.0), **kw).metrics
     led = simulate(mc, bang_bang_controller(mc), **kw)
