@@ -94,10 +94,40 @@ def test_an_overdue_edge_lowers_the_reading_to_one_pitch_over_the_wait():
     assert encoder_speed(enc, 0, t_last + wait, sp) == pytest.approx(2 * math.pi / 48 / wait)
 
 
-def test_edge_jitter_gives_the_period_to_period_error_it_implies():
-    """An edge-angle jitter of ``eps`` pitches (iid) makes one period's relative error
-    ``sqrt(2) eps`` (the difference of two edges): the spread of the single-period speed."""
-    eps, omega, teeth = 0.01, 10.0, 48  # 13 ms period: one period per 2 ms window
+def test_a_decelerating_wheel_reads_its_speed_now_not_that_of_the_last_period():
+    """A wheel decelerating at a constant ``alpha`` turns through ``phi(t) = omega_0 t -
+    alpha t^2 / 2``, a quadratic, which the fit through the edges recovers exactly: the
+    reading between edges is ``omega_0 - alpha t`` (to the plant step's interpolation
+    error). One pitch over the last period would read the speed at the middle of that
+    period, ``alpha (T/2 + t - t_k)`` too high (the lag that let a slowly braked wheel's
+    slip run past the friction peak at walking speed)."""
+    omega0, alpha, teeth, dt = 12.0, 40.0, 48, 1e-5  # 3.6 m/s, 12 m/s^2 on a 0.3 m wheel
+    sp = _sp((teeth,))
+    enc = np.zeros((1, N_ENC))
+    encoder_init(enc, np.array([omega0]), sp)
+    x = np.zeros(4)
+    pitch = 2 * math.pi / teeth
+    errs, lags = [], []
+    for step in range(1, 15_001):  # 0.15 s: 12 -> 6 rad/s
+        t = step * dt
+        om0 = np.array([omega0 - alpha * (t - dt)])
+        x[2] = omega0 - alpha * t
+        encoder_step(enc, om0, x, t, dt, sp)
+        if step % 100 == 0 and t > 0.05:  # a 1 ms sample, once the initial edges are gone
+            k = int(enc[0, E_COUNT])
+            t_k, t_j = (enc[0, E_TIMES + (k - j) % ENC_RING] for j in (0, 1))
+            errs.append(encoder_speed(enc, 0, t, sp) / x[2] - 1.0)
+            lags.append(pitch / (t_k - t_j) / x[2] - 1.0)
+    assert np.max(np.abs(errs)) < 1e-3
+    assert np.mean(lags) > 0.02  # the period reading: 2-6 % high here
+
+
+def test_edge_jitter_gives_the_error_of_the_quadratic_through_three_edges():
+    """Below the window's speed the fit is the quadratic through the last three edges; its
+    slope at the last one is ``(3 phi_k - 4 phi_{k-1} + phi_{k-2}) / (2 T)``, so an iid
+    edge-angle jitter of ``eps`` pitches gives a relative speed error of ``sqrt(26)/2 eps``
+    read just after an edge."""
+    eps, omega, teeth = 0.01, 10.0, 48  # 13 ms period: two periods per 6 ms window
     sp = _sp((teeth,), jitter=eps)
     enc = np.zeros((1, N_ENC))
     om = np.array([omega])
@@ -111,9 +141,9 @@ def test_edge_jitter_gives_the_period_to_period_error_it_implies():
         if int(enc[0, E_COUNT]) != last:
             last = int(enc[0, E_COUNT])
             readings.append(encoder_speed(enc, 0, t, sp))
-    rel = np.array(readings[1:]) / omega - 1.0
-    assert abs(np.mean(rel)) < 0.2 * eps
-    assert np.std(rel) == pytest.approx(math.sqrt(2) * eps, rel=0.15)
+    rel = np.array(readings[2:]) / omega - 1.0
+    assert abs(np.mean(rel)) < 0.3 * eps
+    assert np.std(rel) == pytest.approx(math.sqrt(26) / 2 * eps, rel=0.15)
 
 
 def test_the_generator_is_a_pure_function_of_seed_stream_index():

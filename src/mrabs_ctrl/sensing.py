@@ -79,6 +79,7 @@ from .sensing_layout import (
 from .sensing_sensors import (
     accel_reading,
     encoder_init,
+    encoder_period_speed,
     encoder_speed,
     encoder_step,
     hash_normal,
@@ -102,6 +103,7 @@ __all__ = [
     "S_MODE",
     "accel_reading",
     "encoder_init",
+    "encoder_period_speed",
     "encoder_speed",
     "encoder_step",
     "estimator_init",
@@ -210,11 +212,12 @@ def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     v_free = -1.0
     for w in range(n):
         om_in[w] = encoder_speed(enc, w, t, sp)
-        v_wheel = max(v_wheel, om_in[w] * wp[w, WP_R])
+        v_w = min(om_in[w], encoder_period_speed(enc, w, t, sp)) * wp[w, WP_R]
+        v_wheel = max(v_wheel, v_w)
         if equivalent_current(bp, w, x[2 + n + w]) < sp[S_REL] * bp[w, BP_IMAX]:
             enc[w, E_FREE] += ts
             if enc[w, E_FREE] > sp[S_SETTLE]:
-                v_free = max(v_free, om_in[w] * wp[w, WP_R])
+                v_free = max(v_free, v_w)
         else:
             enc[w, E_FREE] = 0.0
     if k == 0:

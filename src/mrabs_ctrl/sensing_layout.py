@@ -39,10 +39,11 @@ EDGE_JITTER = 0.002
 """Standard deviation of a tooth edge's angle, as a fraction of the tooth pitch [-]
 (estimate: tone-ring pitch error and sensor switching jitter of active wheel-speed sensors,
 a few tenths of a percent of the period; 0.2 % gives a 0.3 % period-to-period speed error)."""
-SPEED_WINDOW = 2e-3
-"""Time window of the wheel-speed measurement [s]: the speed is the number of whole tooth
-periods in the last ``SPEED_WINDOW`` (at least one) over their duration (estimate; the
-period-counting method of production ABS, Bosch Automotive Handbook)."""
+SPEED_WINDOW = 6e-3
+"""Time window of the wheel-speed fit [s]: a quadratic through the edges of the most whole
+tooth periods inside the last ``SPEED_WINDOW`` (at least two), evaluated at the sample
+instant (Merry et al. 2010). 6 ms: 4 periods at 100 km/h, 2 below 70 km/h on a 48-tooth
+ring; a longer window lags an ABS cycle, a shorter one passes more jitter (measured)."""
 ENC_RING = 8
 """Edge times kept per wheel [-] (the window holds at most ``ENC_RING - 1`` periods)."""
 ACCEL_BIAS = 0.05

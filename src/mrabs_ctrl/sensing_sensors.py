@@ -43,6 +43,7 @@ from .sensing_layout import (
 __all__ = [
     "accel_reading",
     "encoder_init",
+    "encoder_period_speed",
     "encoder_speed",
     "encoder_step",
     "hash_normal",
@@ -133,22 +134,70 @@ def encoder_step(enc, om0, x, t, dt, sp):
 def encoder_speed(enc, w, t, sp):
     """Wheel speed of wheel ``w`` from its edge times at time ``t`` [rad/s].
 
-    ``j`` whole tooth periods over their duration, ``omega = j (2 pi / N_t) / (t_k -
-    t_{k-j})`` with ``j`` the most periods inside the last ``S_WINDOW`` seconds (at least 1,
-    at most ``ENC_RING - 1``); if the next edge is overdue (``t - t_k`` longer than the mean
-    period) the speed is at most one pitch over ``t - t_k``, so a stopping wheel reads a
-    falling speed.
+    A least-squares quadratic through the last ``m + 1`` edges, ``phi(t_i) = i`` [teeth]
+    (Merry, van de Molengraft, Steinbuch 2010: time-stamped encoder edges, a Taylor
+    polynomial fitted over a window of edges and evaluated at the sample instant), with
+    ``m`` the most tooth periods inside the last ``S_WINDOW`` seconds (at least 2, at most
+    ``ENC_RING - 1``). The fitted slope is evaluated at ``t``, extrapolated past the last
+    edge ``t_k`` by at most ``n_h`` mean periods ``h``: ``omega = (2 pi / N_t) phi'(t_k +
+    min(t - t_k, n_h h))``, ``n_h = 2`` for a slowing wheel, 1 for one spinning up. A decelerating wheel has turned less than one pitch since ``t_k``,
+    so ``omega <= (2 pi / N_t) / (t - t_k)`` (an overdue edge lowers the reading), and
+    ``omega >= 0``. Exact for a constant speed or deceleration without jitter.
     """
     pitch = _TWO_PI / sp[S_TEETH + w]
     k = int(enc[w, E_COUNT])
     t_k = enc[w, E_TIMES + k % ENC_RING]
-    j = 1
-    while j < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - j - 1) % ENC_RING] <= sp[S_WINDOW]:
-        j += 1
-    span = t_k - enc[w, E_TIMES + (k - j) % ENC_RING]
-    om = j * pitch / span
+    m = 2
+    while m < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - m - 1) % ENC_RING] <= sp[S_WINDOW]:
+        m += 1
+    h = (t_k - enc[w, E_TIMES + (k - m) % ENC_RING]) / m  # mean period [s]
+    # normal equations of phi = c0 + c1 u + c2 u^2, u = (t_i - t_k) / h, phi_i = -i [teeth]
+    s1 = s2 = s3 = s4 = 0.0
+    y0 = y1 = y2 = 0.0
+    for i in range(1, m + 1):
+        u = (enc[w, E_TIMES + (k - i) % ENC_RING] - t_k) / h
+        u2 = u * u
+        s1 += u
+        s2 += u2
+        s3 += u2 * u
+        s4 += u2 * u2
+        y0 -= i
+        y1 -= i * u
+        y2 -= i * u2
+    s0 = m + 1.0
+    # Cramer's rule on [[s0, s1, s2], [s1, s2, s3], [s2, s3, s4]] c = y
+    a11 = s2 * s4 - s3 * s3
+    a12 = s1 * s4 - s2 * s3
+    a13 = s1 * s3 - s2 * s2
+    det = s0 * a11 - s1 * a12 + s2 * a13
+    c1 = (s0 * (y1 * s4 - s3 * y2) - y0 * a12 + s2 * (s1 * y2 - y1 * s2)) / det
+    c2 = (s0 * (s2 * y2 - y1 * s3) - s1 * (s1 * y2 - y1 * s2) + y0 * a13) / det
     since = t - t_k
-    if since * j > span:
+    # extrapolate a slowing wheel up to two mean periods (the pitch bound below takes over),
+    # a wheel spinning up by at most one (it stops at the vehicle's speed)
+    om = (c1 + 2.0 * c2 * min(since / h, 2.0 if c2 < 0.0 else 1.0)) * pitch / h
+    if since > 0.0:
+        om = min(om, pitch / since)
+    return max(om, 0.0)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def encoder_period_speed(enc, w, t, sp):
+    """Mean speed of wheel ``w`` over the fit's window [rad/s]: ``m`` whole tooth periods
+    over their duration (the ``m`` of :func:`encoder_speed`), at most one pitch over the
+    time since the last edge. It never exceeds the fastest speed the wheel had in the
+    window: the estimator's bound from the fastest wheel uses the lower of it and
+    :func:`encoder_speed`, whose extrapolation can overshoot a wheel that stops spinning up.
+    """
+    pitch = _TWO_PI / sp[S_TEETH + w]
+    k = int(enc[w, E_COUNT])
+    t_k = enc[w, E_TIMES + k % ENC_RING]
+    m = 2
+    while m < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - m - 1) % ENC_RING] <= sp[S_WINDOW]:
+        m += 1
+    om = m * pitch / (t_k - enc[w, E_TIMES + (k - m) % ENC_RING])
+    since = t - t_k
+    if since > 0.0:
         om = min(om, pitch / since)
     return om
 
