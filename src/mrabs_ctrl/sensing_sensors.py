@@ -140,9 +140,10 @@ def encoder_speed(enc, w, t, sp):
     ``m`` the most tooth periods inside the last ``S_WINDOW`` seconds (at least 2, at most
     ``ENC_RING - 1``). The fitted slope is evaluated at ``t``, extrapolated past the last
     edge ``t_k`` by at most ``n_h`` mean periods ``h``: ``omega = (2 pi / N_t) phi'(t_k +
-    min(t - t_k, n_h h))``, ``n_h = 2`` for a slowing wheel, 1 for one spinning up. A decelerating wheel has turned less than one pitch since ``t_k``,
-    so ``omega <= (2 pi / N_t) / (t - t_k)`` (an overdue edge lowers the reading), and
-    ``omega >= 0``. Exact for a constant speed or deceleration without jitter.
+    min(t - t_k, n_h h))``, ``n_h = 2`` for a slowing wheel, 1 for one spinning up. A
+    slowing wheel has turned less than one pitch since ``t_k``, so ``omega <= (2 pi / N_t)
+    / (t - t_k)`` (an overdue edge lowers the reading), and ``omega >= 0``. Exact for a
+    constant speed or deceleration without jitter.
     """
     pitch = _TWO_PI / sp[S_TEETH + w]
     k = int(enc[w, E_COUNT])
