@@ -8,6 +8,7 @@ preset road with a friction peak and on both mu-jumps. All randomness is seeded.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
@@ -27,6 +28,7 @@ from mrabs_ctrl.sensing import (
     ENC_RING,
     N_ENC,
     N_EST,
+    _probe_step,
     accel_reading,
     encoder_init,
     encoder_speed,
@@ -35,8 +37,21 @@ from mrabs_ctrl.sensing import (
     estimator_update,
     hash_normal,
     pack_sensing,
+    probe_release,
 )
-from mrabs_ctrl.sensing_layout import E_COUNT, E_TIMES
+from mrabs_ctrl.sensing_layout import (
+    E_COUNT,
+    E_FREE,
+    E_TIMES,
+    PROBE_GAP,
+    PROBE_HOLD,
+    PROBE_SLIP,
+    RELEASE_SETTLE,
+    X_B,
+    X_P00,
+    X_PW,
+    X_V,
+)
 from mrabs_ctrl.tyre import ROADS, get_road
 
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
@@ -215,6 +230,64 @@ def test_no_wheel_is_faster_than_the_braking_vehicle():
     assert np.all(out >= 25.0 - 3 * (0.003 * 25.0 + 0.02) - 1e-9)
 
 
+def test_a_freely_rolling_wheel_teaches_the_filter_the_bias():
+    """After 3 s of integrating a biased accelerometer (every wheel slipping) the estimate
+    is ``b t`` low; a freely rolling wheel for :data:`PROBE_HOLD` corrects the speed and,
+    through the speed-bias covariance, the bias: the drift afterwards is a fraction of
+    ``b``, of the right sign."""
+    sp = _sp((48, 48))
+    est = np.zeros(N_EST)
+    v0, decel, bias, ts = 27.0, 2.0, 0.05, 1e-3
+    estimator_init(est, v0, v0, sp)
+    v = v0
+    for _ in range(3000):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, -1.0, ts, sp)
+    assert est[X_V] - v == pytest.approx(-bias * 3.0, rel=1e-6)
+    for _ in range(round(PROBE_HOLD / ts)):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, v, ts, sp)
+    err0 = est[X_V] - v
+    assert abs(err0) < 0.25 * bias * 3.0
+    assert 0.5 * bias < est[X_B] <= bias
+    for _ in range(2000):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, -1.0, ts, sp)
+    assert abs((est[X_V] - v - err0) / 2.0) < 0.3 * bias  # the drift rate left [m/s^2]
+
+
+def test_the_probe_starts_when_the_speed_is_no_longer_known_to_one_percent():
+    """The supervisor asks for the last wheel's release once ``sqrt(P_vv) > PROBE_SLIP v``
+    (and only on a vehicle that can spare it), releases only that wheel, and gives it back
+    after it has rolled freely for :data:`PROBE_HOLD`; the next waits :data:`PROBE_GAP`."""
+    sp = _sp((48, 48))
+    est, enc, ts, v = np.zeros(N_EST), np.zeros((2, N_ENC)), 1e-3, 10.0
+    estimator_init(est, v, v, sp)
+    est[X_P00] = (0.9 * PROBE_SLIP * v) ** 2
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # still known well enough
+    est[X_P00] = (1.1 * PROBE_SLIP * v) ** 2
+    _probe_step(est, enc, v, 2, False, ts, sp)
+    assert est[X_PW] == -1.0  # nothing to spare
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == 1.0
+    cmd = np.array([7.0, 5.0])
+    probe_release(est, cmd)
+    np.testing.assert_array_equal(cmd, [7.0, 0.0])
+    enc[1, E_FREE] = RELEASE_SETTLE + ts  # rolling freely from now on
+    steps = 0
+    while est[X_PW] >= 0.0:
+        _probe_step(est, enc, v, 2, True, ts, sp)
+        steps += 1
+    assert steps == pytest.approx(PROBE_HOLD / ts, abs=1)
+    for _ in range(round(PROBE_GAP / ts) - 2):
+        _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # the gap
+    for _ in range(3):
+        _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == 1.0
+
+
 # ------------------------------------------------------------------------------ the design
 
 
@@ -290,7 +363,9 @@ def _cases():
 _SNOW_REASON = (
     "snow: a 13-15 s stop under continuous slip control gives the estimator no freely "
     "rolling wheel, so the residual accelerometer bias (0.05 m/s^2) integrates unobserved: "
-    "RMS ~ b T / sqrt(3) ~ 0.4 m/s (test_snow_misses_by_the_unobservable_bias)"
+    "RMS ~ b T / sqrt(3) ~ 0.4 m/s (test_snow_misses_by_the_unobservable_bias); the probe "
+    "that fixes it (test_a_probed_rear_wheel_brings_snow_under_the_bar) needs a spare wheel "
+    "with a fast brake: the quarter car has one wheel, the MR coils take ~0.3 s"
 )
 
 
@@ -352,3 +427,40 @@ def test_cli_sensing_option_reaches_the_result(qc, capsys):
     lib = simulate(qc, ctrl, road="asphalt_wet", speed=15.0, sensing="realistic")
     assert out["speed_estimate_rms"] == pytest.approx(lib.metrics["speed_estimate_rms"])
     assert 0.0 < out["speed_estimate_rms"] <= BAR
+
+
+@pytest.fixture(scope="module")
+def mc_hydraulic(mc):
+    return dataclasses.replace(mc, brake="hydraulic")
+
+
+def test_a_probed_rear_wheel_brings_snow_under_the_bar(mc_hydraulic):
+    """The hydraulic motorcycle on snow: unprobed, the bias would give ``b T / sqrt(3)``
+    (above the bar) and an error ``b t`` at the end; the estimator's probes release the
+    rear while ABS controls the front, the freely rolling rear corrects speed and bias: the
+    error at the end is a fraction of ``b t`` and the stop meets the bar."""
+    ctrl = make_controller("pid", mc_hydraulic)
+    res = simulate(mc_hydraulic, ctrl, road="snow", sensing="realistic")
+    assert res.stopped
+    assert ACCEL_BIAS * res.metrics["stopping_time"] / math.sqrt(3.0) > BAR
+    act = np.flatnonzero(res.abs_active)
+    t_stop = res.t[act[-1]]
+    err_end = res.v_est[act[-1]] - res.v[act[-1]]
+    assert abs(err_end) < 0.5 * ACCEL_BIAS * t_stop  # re-anchored: not the b t drift
+    assert res.metrics["speed_estimate_rms"] <= BAR
+
+
+@pytest.mark.parametrize("road", ["asphalt_dry", "concrete_dry"])
+def test_no_lock_at_walking_speed_with_encoder_speeds(qc, road):
+    """At 3-5 m/s a 48-tooth ring gives an edge every 8-13 ms; a slowing wheel read as one
+    pitch over its last period was ``a (T/2 + t - t_k)`` ~ 0.1-0.2 m/s fast, the controller
+    saw 5 % less slip than there was and braked the wheel past the friction peak into a
+    lock. The fitted reading follows the true wheel speed to within a few cm/s there, and
+    the stop ends without a lock while ABS is active (the issue's requirement)."""
+    hyd = dataclasses.replace(qc, brake="hydraulic")
+    res = simulate(hyd, make_controller("pid", hyd), road=road, sensing="realistic")
+    slow = res.abs_active & (res.v > 3.0) & (res.v < 5.0)
+    r = res.wheel_radius[0]
+    err = (res.omega_meas[slow, 0] - res.omega[slow, 0]) * r
+    assert np.sqrt(np.mean(err**2)) < 0.03
+    assert res.metrics["lock_time"] == 0.0

@@ -8,8 +8,10 @@ longitudinal accelerometer with a residual bias, white noise and the pitch coupl
 body-fixed axis. A two-state Kalman filter (speed, accelerometer bias) fuses them: it
 integrates the accelerometer, bounded by physical deceleration limits, and corrects with the
 fastest wheel while that wheel is not slipping against the estimate and with any wheel whose
-brake is released; it stays above the fastest wheel (no wheel turns faster than the vehicle
-while it brakes). With every wheel slipping or locked it integrates the accelerometer alone.
+brake is released (speed and bias); it stays above the fastest wheel (no wheel turns faster
+than the vehicle while it brakes). With every wheel slipping or locked it integrates the
+accelerometer alone; when its own covariance says the speed is no longer known to 1 %, it
+asks for a probe: one wheel's brake released until it rolls freely (:func:`probe_release`).
 
 All functions are numba kernels called by the compiled simulator loop
 (:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests do).
@@ -35,7 +37,7 @@ import math
 
 import numba as nb
 
-from .brake import BP_IMAX, equivalent_current
+from .brake import BP_IMAX, BP_TYPE, HYDRAULIC, equivalent_current
 from .sensing_layout import (
     ACCEL_BIAS,
     ACCEL_NOISE,
@@ -54,9 +56,15 @@ from .sensing_layout import (
     S_BPRIOR,
     S_DMAX,
     S_DMIN,
+    S_FGATE,
+    S_FSLIP,
     S_GATE,
     S_LB,
     S_MODE,
+    S_PGAP,
+    S_PHOLD,
+    S_PMAX,
+    S_PSLIP,
     S_PV0,
     S_QB,
     S_REL,
@@ -71,6 +79,10 @@ from .sensing_layout import (
     X_P00,
     X_P01,
     X_P11,
+    X_PFREE,
+    X_PGAP,
+    X_PT,
+    X_PW,
     X_V,
     X_VPREV,
     X_VW,
@@ -110,6 +122,7 @@ __all__ = [
     "estimator_update",
     "hash_normal",
     "pack_sensing",
+    "probe_release",
     "sense",
 ]
 
@@ -130,6 +143,10 @@ def estimator_init(est, v_wheel, v_true, sp):
     est[X_VPREV] = v_true
     est[X_DMEAS] = 0.0
     est[X_VW] = v_wheel
+    est[X_PW] = -1.0
+    est[X_PT] = 0.0
+    est[X_PFREE] = 0.0
+    est[X_PGAP] = sp[S_PGAP]
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -146,7 +163,10 @@ def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
     ``P- = F P F' + diag(T^2 s_a^2, q_b T)`` with ``F = [[1, T], [0, 1]]``. Correct with the
     fastest wheel ``v_w`` (standard deviation ``s = s_rel v + s_abs``) unless it is below the
     prediction by more than the gate ``min(k sqrt(P_vv + s^2), gate_slip v + k s)``: a
-    slower wheel is slipping and carries no speed information. Finally ``v >= v_w - k_lb s``
+    slower wheel is slipping and carries no speed information. A freely rolling wheel
+    ``v_free >= 0`` (a released brake, settled) replaces that update with the full one of
+    ``v`` and ``b``, its standard deviation ``s + s_free v`` (:data:`FREE_SLIP`), gated at
+    :data:`FREE_GATE_SIGMAS`. Finally ``v >= v_w - k_lb s``
     (no wheel is faster than the braking vehicle) and ``v >= 0``. With every wheel slipping
     or locked the estimate is the integrated accelerometer, its deceleration bounded by
     ``[d_min, d_max]``.
@@ -166,12 +186,18 @@ def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
     gate = min(sp[S_GATE] * math.sqrt(s), sp[S_SGATE] * vp + sp[S_GATE] * sw)
     e = v_wheel - v
     if v_free >= 0.0:
-        # a wheel rolling freely (its brake released, settled) measures the speed: the
-        # full update, both ways, gated only against outliers
+        # a wheel rolling freely (its brake released, settled) measures the speed to its
+        # residual slip (FREE_SLIP): the full update of speed and bias, both ways, gated
+        # only against outliers
         e = v_free - v
-        if abs(e) < sp[S_GATE] * math.sqrt(s):
+        sf = sw + sp[S_FSLIP] * vp
+        s = p00 + sf * sf
+        if abs(e) < sp[S_FGATE] * math.sqrt(s):
             k0 = p00 / s
+            k1 = p01 / s
             v += k0 * e
+            b = min(max(b + k1 * e, -sp[S_BMAX]), sp[S_BMAX])
+            p11 -= k1 * p01
             p00 *= 1.0 - k0
             p01 *= 1.0 - k0
     elif e > -gate:
@@ -226,4 +252,53 @@ def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     decel = (est[X_VPREV] - x[0]) / ts
     est[X_VPREV] = x[0]
     d_meas = accel_reading(decel, x[ip], sp, k)
-    return estimator_update(est, d_meas, v_wheel, v_free, ts, sp)
+    v = estimator_update(est, d_meas, v_wheel, v_free, ts, sp)
+    _probe_step(est, enc, v, n, n > 1 and bp[n - 1, BP_TYPE] == HYDRAULIC, ts, sp)
+    return v
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _probe_step(est, enc, v, n, can_probe, ts, sp):
+    """Start, follow or end a probe (the supervisor of :func:`probe_release`).
+
+    A probe starts when the speed's standard deviation exceeds :data:`PROBE_SLIP` of the
+    speed, at least :data:`PROBE_GAP` after the last one, on the last wheel (a motorcycle's
+    rear: the least brake force given away) if ``can_probe``: a vehicle of more than one
+    wheel whose last brake is hydraulic. A single wheel has none to spare (probing the
+    quarter car cost 3-3.5 % efficiency on dry roads, measured) and the derived MR coils
+    take ~0.3 s to release and re-apply (probing the MR motorcycle's rear added locks). It
+    ends once that wheel has rolled freely (:data:`RELEASE_CURRENT`,
+    :data:`RELEASE_SETTLE`) for :data:`PROBE_HOLD`, correcting speed and bias, or after
+    :data:`PROBE_MAX`.
+    """
+    pw = int(est[X_PW])
+    if pw >= 0:
+        est[X_PT] += ts
+        if enc[pw, E_FREE] > sp[S_SETTLE]:
+            est[X_PFREE] += ts
+        if est[X_PFREE] >= sp[S_PHOLD] or est[X_PT] >= sp[S_PMAX]:
+            est[X_PW] = -1.0
+            est[X_PGAP] = 0.0
+    else:
+        est[X_PGAP] += ts
+        if can_probe and est[X_PGAP] >= sp[S_PGAP] and math.sqrt(est[X_P00]) > sp[S_PSLIP] * v:
+            est[X_PW] = n - 1.0
+            est[X_PT] = 0.0
+            est[X_PFREE] = 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def probe_release(est, cmd):
+    """Release the probed wheel: its held command ``cmd[w]`` becomes 0 (the compiled loop
+    calls it after the controllers while ABS is active).
+
+    Under continuous slip control no wheel rolls freely and the accelerometer bias
+    integrates unobserved (docs/model.md#sensing-and-timing); a cycling ABS re-anchors its
+    reference speed in the re-acceleration phase of every cycle, when the wheel runs up to
+    the vehicle's speed (Bosch Automotive Handbook, "Antilock braking system"). The probe
+    does that on demand: the estimator asks for it when its own covariance says the speed
+    is no longer known to 1 % (:func:`_probe_step`).
+    """
+    pw = int(est[X_PW])
+    if pw >= 0:
+        cmd[pw] = 0.0

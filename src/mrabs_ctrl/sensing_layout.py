@@ -86,11 +86,34 @@ the freely rolling wheels while cruising, ``sqrt(T s_a s_w)`` ~ 0.01 m/s in stea
 RELEASE_CURRENT = 0.02
 """A wheel's brake counts as released below this fraction of ``I_max`` of its measured
 (field-equivalent) current [-]: its tyre then carries no brake force and rolls freely."""
-RELEASE_SETTLE = 0.05
-"""Time after a release before the wheel counts as rolling freely [s] (estimate: a wheel
-spins back up from ABS slip in ~10-20 ms, ``J omega R / (R F_x)``)."""
+RELEASE_SETTLE = 0.1
+"""Time after a release before the wheel counts as rolling freely [s]: a lightly loaded
+motorcycle rear wheel takes ~30 ms to spin up once its brake pressure has decayed
+(measured); at 50 ms its reading was still 1-2 % slow and dragged the estimate down."""
 LOWER_BOUND_SIGMAS = 3.0
 """The estimate stays above the fastest wheel minus this many of its standard deviations."""
+FREE_GATE_SIGMAS = 4.0
+"""A freely rolling wheel corrects the estimate both ways unless it is this many standard
+deviations away [-] (an outlier gate only: a drift of twice the expected bias stays inside)."""
+FREE_SLIP = 0.01
+"""Standard deviation of a freely rolling wheel's slip [-]: it is not exactly 0 (a free wheel
+decelerating with the vehicle needs a tyre force ``J d / R``, a slip of about -1 % on a
+lightly loaded rear wheel, and the last of its spin-up); it adds ``FREE_SLIP v`` to the
+wheel's standard deviation as a measurement of the speed."""
+PROBE_SLIP = 0.01
+"""The estimator asks for a probe (one wheel's brake released until it rolls freely) once
+its speed standard deviation exceeds this fraction of the speed [-]: a 1 % slip
+uncertainty, a tenth of a typical slip reference (choice; under continuous slip control no
+wheel rolls freely, so the accelerometer bias integrates unobserved)."""
+PROBE_GAP = 0.5
+"""Least time between the end of a probe and the start of the next [s] (choice: bounds the
+braking given away to a few percent)."""
+PROBE_MAX = 0.3
+"""Longest probe [s]: a wheel not rolling freely by then is given back to its controller."""
+PROBE_HOLD = 0.02
+"""Time a probed wheel corrects the estimate as a freely rolling wheel before its brake
+is given back [s]: twenty samples learn about 85 % of a bias drift seen after 3 s (5: 55 %;
+measured with :func:`mrabs_ctrl.sensing.estimator_update`)."""
 
 # --- packed sensing vector (sp) ----------------------------------------------------------------
 S_MODE = 0  # 0 ideal, 1 realistic
@@ -114,7 +137,13 @@ S_BPRIOR = 17  # bias prior std [m/s^2]
 S_SGATE = 18  # slip gate [-]
 S_REL = 19  # release current fraction [-]
 S_SETTLE = 20  # release settling time [s]
-S_TEETH = 21  # teeth of wheel 0; wheel w at S_TEETH + w
+S_PSLIP = 21  # probe trigger: speed std over speed [-]
+S_PGAP = 22  # least time between probes [s]
+S_PMAX = 23  # longest probe [s]
+S_PHOLD = 24  # free-rolling time of a probe [s]
+S_FGATE = 25  # gate of a freely rolling wheel [sigmas]
+S_FSLIP = 26  # slip std of a freely rolling wheel [-]
+S_TEETH = 27  # teeth of wheel 0; wheel w at S_TEETH + w
 N_SP = S_TEETH  # length without the per-wheel teeth
 
 # --- encoder state enc[w, :] ------------------------------------------------------------------
@@ -134,7 +163,11 @@ X_P11 = 4
 X_VPREV = 5  # true speed at the previous sample (the accelerometer's mean over the sample)
 X_DMEAS = 6  # last accelerometer reading, deceleration positive [m/s^2]
 X_VW = 7  # last fastest-wheel speed [m/s]
-N_EST = 8
+X_PW = 8  # wheel being probed (-1: none)
+X_PT = 9  # time in the probe [s]
+X_PFREE = 10  # time the probed wheel has rolled freely in the probe [s]
+X_PGAP = 11  # time since the last probe ended [s]
+N_EST = 12
 
 _STREAM_ACCEL = 1 << 20  # stream of the accelerometer noise (wheels use streams 0..)
 _TWO_PI = 2.0 * math.pi
@@ -193,5 +226,11 @@ def pack_sensing(
     sp[S_QB] = BIAS_WALK
     sp[S_PV0] = SPEED_SIGMA0
     sp[S_LB] = LOWER_BOUND_SIGMAS
+    sp[S_PSLIP] = PROBE_SLIP
+    sp[S_PGAP] = PROBE_GAP
+    sp[S_PMAX] = PROBE_MAX
+    sp[S_PHOLD] = PROBE_HOLD
+    sp[S_FGATE] = FREE_GATE_SIGMAS
+    sp[S_FSLIP] = FREE_SLIP
     sp[S_TEETH:] = teeth
     return sp
