@@ -28,16 +28,7 @@ from ._simsteps import (
 )
 from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC
 from .controllers.protocol import N_MEAS
-from .sensing import (
-    N_ENC,
-    N_EST,
-    S_MODE,
-    encoder_init,
-    encoder_step,
-    estimator_init,
-    probe_release,
-    sense,
-)
+from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
 from .vehicle.core import (
     AUX_FZ,
     N_AUX_PER_WHEEL,
@@ -292,8 +283,6 @@ def run_stop(
                 active,
                 first,
             )
-            if realistic and active:  # the estimator's probe (mrabs_ctrl.sensing)
-                probe_release(est, cmd)
             was_active = active
             if bad != -1:
                 status = ST_NONFINITE

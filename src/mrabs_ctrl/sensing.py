@@ -46,6 +46,9 @@ from .sensing_layout import (
     DECEL_MAX,
     DECEL_MIN,
     E_FREE,
+    E_RISE,
+    E_TCHK,
+    E_VCHK,
     EDGE_JITTER,
     ENC_RING,
     N_ENC,
@@ -68,6 +71,7 @@ from .sensing_layout import (
     S_PV0,
     S_QB,
     S_REL,
+    S_RISEW,
     S_SETTLE,
     S_SGATE,
     S_WABS,
@@ -150,7 +154,7 @@ def estimator_init(est, v_wheel, v_true, sp):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
+def estimator_update(est, d_meas, v_wheel, v_free, ts, sp, rising=False):
     """One sample of the reference-speed filter; returns the speed estimate [m/s].
 
     A Kalman filter on the speed ``v`` and the accelerometer bias ``b`` (prior
@@ -163,7 +167,9 @@ def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
     ``P- = F P F' + diag(T^2 s_a^2, q_b T)`` with ``F = [[1, T], [0, 1]]``. Correct with the
     fastest wheel ``v_w`` (standard deviation ``s = s_rel v + s_abs``) unless it is below the
     prediction by more than the gate ``min(k sqrt(P_vv + s^2), gate_slip v + k s)``: a
-    slower wheel is slipping and carries no speed information. A freely rolling wheel
+    slower wheel is slipping and carries no speed information, and so is one whose reading
+    is ``rising`` (it spins back up towards the vehicle: a wheel rolling with a braking
+    vehicle slows with it). A freely rolling wheel
     ``v_free >= 0`` (a released brake, settled) replaces that update with the full one of
     ``v`` and ``b``, its standard deviation ``s + s_free v`` (:data:`FREE_SLIP`), gated at
     :data:`FREE_GATE_SIGMAS`. Finally ``v >= v_w - k_lb s``
@@ -200,7 +206,7 @@ def estimator_update(est, d_meas, v_wheel, v_free, ts, sp):
             p11 -= k1 * p01
             p00 *= 1.0 - k0
             p01 *= 1.0 - k0
-    elif e > -gate:
+    elif e > -gate and (not rising or e > 0.0):
         k0 = p00 / s
         v += k0 * e
         if e > sp[S_GATE] * math.sqrt(s):
@@ -230,19 +236,28 @@ def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     mean deceleration over the last sample, ``(v_{k-1} - v_k) / T`` (an integrate-and-dump
     anti-aliasing filter), with the pitch angle ``x[ip]``; the estimator fuses it with the
     fastest wheel ``max_w omega_w R_w`` and the fastest freely rolling one (brake current
-    below :data:`RELEASE_CURRENT` of ``I_max`` for :data:`RELEASE_SETTLE`). At the first
+    below :data:`RELEASE_CURRENT` of ``I_max`` for :data:`RELEASE_SETTLE`, its reading no
+    longer rising: it fell over the last :data:`RISE_WINDOW`). At the first
     sample (``k == 0``) the estimate is its initial value.
     """
     n = om_in.size
     v_wheel = 0.0
     v_free = -1.0
+    rising = False
     for w in range(n):
         om_in[w] = encoder_speed(enc, w, t, sp)
         v_w = min(om_in[w], encoder_period_speed(enc, w, t, sp)) * wp[w, WP_R]
-        v_wheel = max(v_wheel, v_w)
+        if v_w > v_wheel:
+            v_wheel = v_w
+            rising = enc[w, E_RISE] > 0.0
+        enc[w, E_TCHK] += ts
+        if enc[w, E_TCHK] >= sp[S_RISEW]:  # the reading's change over the last interval
+            enc[w, E_RISE] = v_w - enc[w, E_VCHK]
+            enc[w, E_VCHK] = v_w
+            enc[w, E_TCHK] = 0.0
         if equivalent_current(bp, w, x[2 + n + w]) < sp[S_REL] * bp[w, BP_IMAX]:
             enc[w, E_FREE] += ts
-            if enc[w, E_FREE] > sp[S_SETTLE]:
+            if enc[w, E_FREE] > sp[S_SETTLE] and enc[w, E_RISE] < 0.0:
                 v_free = max(v_free, v_w)
         else:
             enc[w, E_FREE] = 0.0
@@ -252,7 +267,7 @@ def sense(enc, est, om_in, x, wp, bp, t, ts, k, ip, sp):
     decel = (est[X_VPREV] - x[0]) / ts
     est[X_VPREV] = x[0]
     d_meas = accel_reading(decel, x[ip], sp, k)
-    v = estimator_update(est, d_meas, v_wheel, v_free, ts, sp)
+    v = estimator_update(est, d_meas, v_wheel, v_free, ts, sp, rising)
     _probe_step(est, enc, v, n, n > 1 and bp[n - 1, BP_TYPE] == HYDRAULIC, ts, sp)
     return v
 
@@ -274,7 +289,7 @@ def _probe_step(est, enc, v, n, can_probe, ts, sp):
     pw = int(est[X_PW])
     if pw >= 0:
         est[X_PT] += ts
-        if enc[pw, E_FREE] > sp[S_SETTLE]:
+        if enc[pw, E_FREE] > sp[S_SETTLE] and enc[pw, E_RISE] < 0.0:
             est[X_PFREE] += ts
         if est[X_PFREE] >= sp[S_PHOLD] or est[X_PT] >= sp[S_PMAX]:
             est[X_PW] = -1.0

@@ -39,11 +39,12 @@ EDGE_JITTER = 0.002
 """Standard deviation of a tooth edge's angle, as a fraction of the tooth pitch [-]
 (estimate: tone-ring pitch error and sensor switching jitter of active wheel-speed sensors,
 a few tenths of a percent of the period; 0.2 % gives a 0.3 % period-to-period speed error)."""
-SPEED_WINDOW = 6e-3
+SPEED_WINDOW = 2e-3
 """Time window of the wheel-speed fit [s]: a quadratic through the edges of the most whole
-tooth periods inside the last ``SPEED_WINDOW`` (at least two), evaluated at the sample
-instant (Merry et al. 2010). 6 ms: 4 periods at 100 km/h, 2 below 70 km/h on a 48-tooth
-ring; a longer window lags an ABS cycle, a shorter one passes more jitter (measured)."""
+tooth periods inside the last ``SPEED_WINDOW``, at least two (Merry et al. 2010). On a
+48-tooth ring two periods exceed 2 ms at any speed below 140 km/h, so the fit is the
+quadratic through the last three edges; a 6 ms window (up to 4 periods) lagged the ABS
+cycles (100 km/h, 96 stops: 10 % more locked time, mu-jump RMS 0.29-0.30 against 0.25-0.27)."""
 ENC_RING = 8
 """Edge times kept per wheel [-] (the window holds at most ``ENC_RING - 1`` periods)."""
 ACCEL_BIAS = 0.05
@@ -90,6 +91,11 @@ RELEASE_SETTLE = 0.1
 """Time after a release before the wheel counts as rolling freely [s]: a lightly loaded
 motorcycle rear wheel takes ~30 ms to spin up once its brake pressure has decayed
 (measured); at 50 ms its reading was still 1-2 % slow and dragged the estimate down."""
+RISE_WINDOW = 0.02
+"""A released wheel counts as rolling freely only once its reading has stopped rising: it
+fell over the last check interval of this length [s] (a free wheel slows with the vehicle; a
+wheel still spinning up from a lock on snow, 1-2 % slow, rises by ~0.1 m/s in 20 ms, more
+than the reading's jitter)."""
 LOWER_BOUND_SIGMAS = 3.0
 """The estimate stays above the fastest wheel minus this many of its standard deviations."""
 FREE_GATE_SIGMAS = 4.0
@@ -143,7 +149,8 @@ S_PMAX = 23  # longest probe [s]
 S_PHOLD = 24  # free-rolling time of a probe [s]
 S_FGATE = 25  # gate of a freely rolling wheel [sigmas]
 S_FSLIP = 26  # slip std of a freely rolling wheel [-]
-S_TEETH = 27  # teeth of wheel 0; wheel w at S_TEETH + w
+S_RISEW = 27  # check interval of a released wheel's spin-up [s]
+S_TEETH = 28  # teeth of wheel 0; wheel w at S_TEETH + w
 N_SP = S_TEETH  # length without the per-wheel teeth
 
 # --- encoder state enc[w, :] ------------------------------------------------------------------
@@ -151,7 +158,10 @@ E_ANGLE = 0  # ring angle [teeth]
 E_COUNT = 1  # index of the last edge
 E_NEXT = 2  # angle of the next edge [teeth]
 E_FREE = 3  # time the wheel's brake has been released [s] (0: applied)
-E_TIMES = 4  # ring of the last ENC_RING edge times [s], edge k at E_TIMES + k % ENC_RING
+E_VCHK = 4  # wheel speed reading at the last check [m/s]
+E_TCHK = 5  # time since that check [s]
+E_RISE = 6  # change of the reading over the last check interval [m/s]
+E_TIMES = 7  # ring of the last ENC_RING edge times [s], edge k at E_TIMES + k % ENC_RING
 N_ENC = E_TIMES + ENC_RING
 
 # --- estimator state est[:] ---------------------------------------------------------------------
@@ -232,5 +242,6 @@ def pack_sensing(
     sp[S_PHOLD] = PROBE_HOLD
     sp[S_FGATE] = FREE_GATE_SIGMAS
     sp[S_FSLIP] = FREE_SLIP
+    sp[S_RISEW] = RISE_WINDOW
     sp[S_TEETH:] = teeth
     return sp
