@@ -11,7 +11,8 @@ fastest wheel while that wheel is not slipping against the estimate and with any
 brake is released (speed and bias); it stays above the fastest wheel (no wheel turns faster
 than the vehicle while it brakes). With every wheel slipping or locked it integrates the
 accelerometer alone; when its own covariance says the speed is no longer known to 1 %, it
-asks for a probe: one wheel's brake released until it rolls freely (:func:`probe_release`).
+asks for a probe: one wheel's brake released until it rolls freely (:func:`probe_release`,
+not applied by the simulator yet).
 
 All functions are numba kernels called by the compiled simulator loop
 (:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests do).
@@ -304,8 +305,10 @@ def _probe_step(est, enc, v, n, can_probe, ts, sp):
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def probe_release(est, cmd):
-    """Release the probed wheel: its held command ``cmd[w]`` becomes 0 (the compiled loop
-    calls it after the controllers while ABS is active).
+    """Release the probed wheel: its held command ``cmd[w]`` becomes 0. Meant for the
+    compiled loop, after the controllers while ABS is active; not applied yet (a probed,
+    nearly unloaded motorcycle rear reads faster than the vehicle: it needs a load
+    condition first, docs/model.md#sensing-and-timing).
 
     Under continuous slip control no wheel rolls freely and the accelerometer bias
     integrates unobserved (docs/model.md#sensing-and-timing); a cycling ABS re-anchors its
