@@ -8,6 +8,7 @@ preset road with a friction peak and on both mu-jumps. All randomness is seeded.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import tomllib
@@ -27,6 +28,7 @@ from mrabs_ctrl.sensing import (
     ENC_RING,
     N_ENC,
     N_EST,
+    _probe_step,
     accel_reading,
     encoder_init,
     encoder_speed,
@@ -35,8 +37,22 @@ from mrabs_ctrl.sensing import (
     estimator_update,
     hash_normal,
     pack_sensing,
+    probe_release,
 )
-from mrabs_ctrl.sensing_layout import E_COUNT, E_TIMES
+from mrabs_ctrl.sensing_layout import (
+    E_COUNT,
+    E_FREE,
+    E_RISE,
+    E_TIMES,
+    PROBE_GAP,
+    PROBE_HOLD,
+    PROBE_SLIP,
+    RELEASE_SETTLE,
+    X_B,
+    X_P00,
+    X_PW,
+    X_V,
+)
 from mrabs_ctrl.tyre import ROADS, get_road
 
 DESIGNS = Path(__file__).resolve().parents[1] / "designs"
@@ -94,10 +110,40 @@ def test_an_overdue_edge_lowers_the_reading_to_one_pitch_over_the_wait():
     assert encoder_speed(enc, 0, t_last + wait, sp) == pytest.approx(2 * math.pi / 48 / wait)
 
 
-def test_edge_jitter_gives_the_period_to_period_error_it_implies():
-    """An edge-angle jitter of ``eps`` pitches (iid) makes one period's relative error
-    ``sqrt(2) eps`` (the difference of two edges): the spread of the single-period speed."""
-    eps, omega, teeth = 0.01, 10.0, 48  # 13 ms period: one period per 2 ms window
+def test_a_decelerating_wheel_reads_its_speed_now_not_that_of_the_last_period():
+    """A wheel decelerating at a constant ``alpha`` turns through ``phi(t) = omega_0 t -
+    alpha t^2 / 2``, a quadratic, which the fit through the edges recovers exactly: the
+    reading between edges is ``omega_0 - alpha t`` (to the plant step's interpolation
+    error). One pitch over the last period would read the speed at the middle of that
+    period, ``alpha (T/2 + t - t_k)`` too high (the lag that let a slowly braked wheel's
+    slip run past the friction peak at walking speed)."""
+    omega0, alpha, teeth, dt = 12.0, 40.0, 48, 1e-5  # 3.6 m/s, 12 m/s^2 on a 0.3 m wheel
+    sp = _sp((teeth,))
+    enc = np.zeros((1, N_ENC))
+    encoder_init(enc, np.array([omega0]), sp)
+    x = np.zeros(4)
+    pitch = 2 * math.pi / teeth
+    errs, lags = [], []
+    for step in range(1, 15_001):  # 0.15 s: 12 -> 6 rad/s
+        t = step * dt
+        om0 = np.array([omega0 - alpha * (t - dt)])
+        x[2] = omega0 - alpha * t
+        encoder_step(enc, om0, x, t, dt, sp)
+        if step % 100 == 0 and t > 0.05:  # a 1 ms sample, once the initial edges are gone
+            k = int(enc[0, E_COUNT])
+            t_k, t_j = (enc[0, E_TIMES + (k - j) % ENC_RING] for j in (0, 1))
+            errs.append(encoder_speed(enc, 0, t, sp) / x[2] - 1.0)
+            lags.append(pitch / (t_k - t_j) / x[2] - 1.0)
+    assert np.max(np.abs(errs)) < 1e-3
+    assert np.mean(lags) > 0.02  # the period reading: 2-6 % high here
+
+
+def test_edge_jitter_gives_the_error_of_the_quadratic_through_three_edges():
+    """Below the window's speed the fit is the quadratic through the last three edges; its
+    slope at the last one is ``(3 phi_k - 4 phi_{k-1} + phi_{k-2}) / (2 T)``, so an iid
+    edge-angle jitter of ``eps`` pitches gives a relative speed error of ``sqrt(26)/2 eps``
+    read just after an edge."""
+    eps, omega, teeth = 0.01, 10.0, 48  # 13 ms period: two periods per 6 ms window
     sp = _sp((teeth,), jitter=eps)
     enc = np.zeros((1, N_ENC))
     om = np.array([omega])
@@ -111,9 +157,9 @@ def test_edge_jitter_gives_the_period_to_period_error_it_implies():
         if int(enc[0, E_COUNT]) != last:
             last = int(enc[0, E_COUNT])
             readings.append(encoder_speed(enc, 0, t, sp))
-    rel = np.array(readings[1:]) / omega - 1.0
-    assert abs(np.mean(rel)) < 0.2 * eps
-    assert np.std(rel) == pytest.approx(math.sqrt(2) * eps, rel=0.15)
+    rel = np.array(readings[2:]) / omega - 1.0
+    assert abs(np.mean(rel)) < 0.3 * eps
+    assert np.std(rel) == pytest.approx(math.sqrt(26) / 2 * eps, rel=0.15)
 
 
 def test_the_generator_is_a_pure_function_of_seed_stream_index():
@@ -183,6 +229,65 @@ def test_no_wheel_is_faster_than_the_braking_vehicle():
     """A wheel faster than the estimate pulls it up to within 3 of its sigmas at once."""
     out = _estimate(9.0, 25.0, v0=25.0, n=500)  # the accelerometer says 9 m/s^2, wheel 25
     assert np.all(out >= 25.0 - 3 * (0.003 * 25.0 + 0.02) - 1e-9)
+
+
+def test_a_freely_rolling_wheel_teaches_the_filter_the_bias():
+    """After 3 s of integrating a biased accelerometer (every wheel slipping) the estimate
+    is ``b t`` low; a freely rolling wheel for :data:`PROBE_HOLD` corrects the speed and,
+    through the speed-bias covariance, the bias: the drift afterwards is a fraction of
+    ``b``, of the right sign."""
+    sp = _sp((48, 48))
+    est = np.zeros(N_EST)
+    v0, decel, bias, ts = 27.0, 2.0, 0.05, 1e-3
+    estimator_init(est, v0, v0, sp)
+    v = v0
+    for _ in range(3000):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, -1.0, ts, sp)
+    assert est[X_V] - v == pytest.approx(-bias * 3.0, rel=1e-6)
+    for _ in range(round(PROBE_HOLD / ts)):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, v, ts, sp)
+    err0 = est[X_V] - v
+    assert abs(err0) < 0.25 * bias * 3.0
+    assert 0.5 * bias < est[X_B] <= bias
+    for _ in range(2000):
+        v -= decel * ts
+        estimator_update(est, decel + bias, 0.0, -1.0, ts, sp)
+    assert abs((est[X_V] - v - err0) / 2.0) < 0.3 * bias  # the drift rate left [m/s^2]
+
+
+def test_the_probe_starts_when_the_speed_is_no_longer_known_to_one_percent():
+    """The supervisor asks for the last wheel's release once ``sqrt(P_vv) > PROBE_SLIP v``
+    (and only on a vehicle that can spare it), releases only that wheel, and gives it back
+    after it has rolled freely for :data:`PROBE_HOLD`; the next waits :data:`PROBE_GAP`."""
+    sp = _sp((48, 48))
+    est, enc, ts, v = np.zeros(N_EST), np.zeros((2, N_ENC)), 1e-3, 10.0
+    estimator_init(est, v, v, sp)
+    est[X_P00] = (0.9 * PROBE_SLIP * v) ** 2
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # still known well enough
+    est[X_P00] = (1.1 * PROBE_SLIP * v) ** 2
+    _probe_step(est, enc, v, 2, False, ts, sp)
+    assert est[X_PW] == -1.0  # nothing to spare
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == 1.0
+    cmd = np.array([7.0, 5.0])
+    probe_release(est, cmd)
+    np.testing.assert_array_equal(cmd, [7.0, 0.0])
+    enc[1, E_FREE] = RELEASE_SETTLE + ts  # rolling freely from now on: released, settled
+    enc[1, E_RISE] = -0.01  # and slowing with the vehicle
+    steps = 0
+    while est[X_PW] >= 0.0:
+        _probe_step(est, enc, v, 2, True, ts, sp)
+        steps += 1
+    assert steps == pytest.approx(PROBE_HOLD / ts, abs=1)
+    for _ in range(round(PROBE_GAP / ts) - 2):
+        _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # the gap
+    for _ in range(3):
+        _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == 1.0
 
 
 # ------------------------------------------------------------------------------ the design
@@ -266,7 +371,9 @@ _JUMP_REASON = (
 _SNOW_REASON = (
     "snow: a 13-15 s stop under continuous slip control gives the estimator no freely "
     "rolling wheel, so the residual accelerometer bias (0.05 m/s^2) integrates unobserved: "
-    "RMS ~ b T / sqrt(3) ~ 0.4 m/s (test_snow_misses_by_the_unobservable_bias)"
+    "RMS ~ b T / sqrt(3) ~ 0.4 m/s (test_snow_misses_by_the_unobservable_bias); the "
+    "estimator's probe (sensing.probe_release: the rear released until it rolls freely) is "
+    "not applied by the simulator (0.07-0.08 m/s on the hydraulic motorcycle when it is)"
 )
 
 
@@ -330,3 +437,24 @@ def test_cli_sensing_option_reaches_the_result(qc, capsys):
     lib = simulate(qc, ctrl, road="asphalt_wet", speed=15.0, sensing="realistic")
     assert out["speed_estimate_rms"] == pytest.approx(lib.metrics["speed_estimate_rms"])
     assert 0.0 < out["speed_estimate_rms"] <= BAR
+
+
+@pytest.mark.parametrize("road", ["asphalt_dry", "matlab_abs_table"])
+def test_no_lock_at_walking_speed_with_encoder_speeds(qc, road):
+    """At 3-5 m/s a 48-tooth ring gives an edge every 8-13 ms; a slowing wheel read as one
+    pitch over its last period was ``a (T/2 + t - t_k)`` ~ 0.1-0.2 m/s fast, the controller
+    saw 5 % less slip than there was and braked the wheel past the friction peak into a
+    lock. The fitted reading stays closer to the true wheel speed than that mean lag, and
+    the stop ends without a lock while ABS is active (the issue's requirement).
+    Hydraulic: its fast actuator is the case where the sensing, not the coil, limits. (On
+    concrete, 1.6 % of slip between reference and peak, 0.01 s is left: the accelerometer
+    bias has the estimate 0.1 m/s low by then, 3-4 % of slip at 3 m/s.)"""
+    hyd = dataclasses.replace(qc, brake="hydraulic")
+    res = simulate(hyd, make_controller("pid", hyd), road=road, sensing="realistic")
+    slow = res.abs_active & (res.v > 3.0) & (res.v < 5.0)
+    r = res.wheel_radius[0]
+    err = (res.omega_meas[slow, 0] - res.omega[slow, 0]) * r
+    decel = -np.mean(np.diff(res.v[slow]) / np.diff(res.t[slow]))
+    period = np.mean(2 * math.pi * r / (DEFAULT_ENCODER_TEETH * res.v[slow]))
+    assert np.sqrt(np.mean(err**2)) < decel * period  # the period reading lags ~a T
+    assert res.metrics["lock_time"] == 0.0
