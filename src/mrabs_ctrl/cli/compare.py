@@ -1,9 +1,12 @@
 """``mrabs compare``: the whole MR-vs-hydraulic ABS study as one reproducible report.
 
-``mrabs compare [DESIGN] [--out DIR] [--quick] [--jobs N] [--json]`` runs every controller
-on both brakes over the study's stops (:func:`mrabs_ctrl.study.run_study`: straight stops
-from 50, 100 and 130 km/h on every road, the UN R13-H and, for a motorcycle, R78 style
-checks; ``--quick``: 100 km/h on three roads, no checks), writes ``DIR`` (default
+``mrabs compare [DESIGN] [--out DIR] [--quick] [--variants V1,V2] [--jobs N] [--json]`` runs
+every controller on both brakes over the study's stops (:func:`mrabs_ctrl.study.run_study`:
+straight stops from 50, 100 and 130 km/h on every road, the UN R13-H and, for a motorcycle,
+R78 style checks; ``--quick``: 100 km/h on three roads, no checks) in each variant
+(:data:`mrabs_ctrl.study.VARIANTS`; default ``realistic,oracle``: realistic sensing with the
+controllers designed on the default road, the headline, side by side with ideal sensing and
+controllers designed for the road), writes ``DIR`` (default
 ``./mrabs-report``: results.json, results.csv, figures/, report.html) atomically
 (:func:`mrabs_ctrl.study.report.write_report`: a previous report there is replaced, any other
 existing path refused) and prints a short table, or with ``--json`` the results as
@@ -35,6 +38,16 @@ def _jobs(text: str) -> int:
     return n
 
 
+def _variants(text: str) -> tuple[str, ...]:
+    from ..errors import InputError
+    from ..study.scenarios import check_variants
+
+    try:
+        return check_variants([t.strip() for t in text.split(",") if t.strip()])
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def register(sub: Any) -> None:
     """Add ``compare`` to the ``mrabs`` sub-commands."""
     p = sub.add_parser(
@@ -43,8 +56,11 @@ def register(sub: Any) -> None:
         description=(
             "Run every controller (pid, smc, fuzzy, bang_bang, rule_based, none) on the MR and "
             "the hydraulic brake over straight stops from 50, 100 and 130 km/h on every road "
-            "preset and the UN R13-H / R78 style checks; write results.json, results.csv, the "
-            "figures and a self-contained report.html to --out, and print a short table."
+            "preset and the UN R13-H / R78 style checks, with realistic sensing and the "
+            "controllers designed on the default road (the headline) beside ideal sensing "
+            "and controllers designed for the road (the oracle); write results.json, "
+            "results.csv, the figures and a self-contained report.html to --out, and print "
+            "a short table."
         ),
     )
     add_design_argument(p)
@@ -59,6 +75,15 @@ def register(sub: Any) -> None:
         "--quick",
         action="store_true",
         help="100 km/h on asphalt_dry, asphalt_wet and snow; no checks, no sweep",
+    )
+    p.add_argument(
+        "--variants",
+        type=_variants,
+        default=None,
+        metavar="V1,V2",
+        help="study variants, the first the headline (default: realistic,oracle; "
+        "realistic: realistic sensing, controllers designed once on the default road; "
+        "oracle: ideal sensing, controllers designed for the road)",
     )
     p.add_argument(
         "--jobs",
@@ -105,7 +130,7 @@ class _Progress:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from ..study import run_study, study_size
+    from ..study import VARIANTS, run_study, study_size
     from ..study.findings import summary_text
     from ..study.report import (
         check_report_target,
@@ -119,9 +144,12 @@ def _run(args: argparse.Namespace) -> int:
     design = load_design_arg(args)
     check_report_target(args.out)  # bad --out fails before any work
     summary = design_summary(design)
-    bar = _Progress(study_size(design, quick=args.quick), not args.json)
+    variants = args.variants or tuple(VARIANTS)
+    bar = _Progress(study_size(design, quick=args.quick, variants=variants), not args.json)
     try:
-        study = run_study(design, quick=args.quick, jobs=args.jobs, on_stop=bar.update)
+        study = run_study(
+            design, quick=args.quick, variants=variants, jobs=args.jobs, on_stop=bar.update
+        )
         bar.add(len(figure_captions(study)))
         figures = render_figures(study, on_figure=bar.update, jobs=args.jobs)
         out = write_report(study, args.out, summary=summary, figures=figures)

@@ -4,13 +4,15 @@ every number comes from the :class:`~mrabs_ctrl.study.Study`.
 The time series of the source study's views (slip, brake torque, stopping distance, vehicle
 and wheel speed) come as an overlay of the controllers, one panel per brake
 (:func:`controllers_figure`), and as MR against hydraulic for one controller
-(:func:`brakes_figure`); with the torque-current curves (:func:`torque_current_figure`) and
-the efficiency heat map (:func:`efficiency_heatmap_figure`).
+(:func:`brakes_figure`); with the torque-current curves (:func:`torque_current_figure`),
+the efficiency heat map (:func:`efficiency_heatmap_figure`) and the headline variant's
+efficiency against another variant's per straight stop (:func:`variants_figure`). The time
+series and the heat map show the headline variant (``study.variants[0]``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -21,6 +23,7 @@ if TYPE_CHECKING:
 
     from ..simulate import SimResult
     from ..study import Study
+    from ..study.findings import Pair, VariantContrast
 
 __all__ = [
     "VIEWS",
@@ -29,6 +32,7 @@ __all__ = [
     "efficiency_heatmap_figure",
     "efficiency_matrix",
     "torque_current_figure",
+    "variants_figure",
 ]
 
 VIEWS: dict[str, str] = {
@@ -94,13 +98,16 @@ def controllers_figure(study: Study, view: str, *, wheel: int = 0) -> Figure:
     name = "wheel"
     for ax, brake in zip(axes, study.brakes, strict=True):
         for k, c in enumerate(study.controllers):
-            res = study.traces.get((c, brake))
+            res = study.trace(c, brake)
             if res is not None:
                 name = res.wheel_names[wheel]
                 _draw(ax, view, res, f"C{k}", _label(res), wheel)
         ax.set_title(f"{brake} brake", fontsize=10)
         _finish(ax, view, name)
-    fig.suptitle(f"{study.design}: {study.figure_scenario}, every controller", fontsize=11)
+    fig.suptitle(
+        f"{study.design}: {study.figure_scenario}, every controller ({study.headline})",
+        fontsize=11,
+    )
     return fig
 
 
@@ -112,13 +119,14 @@ def brakes_figure(study: Study, view: str, *, wheel: int = 0) -> Figure:
     ax = fig.add_subplot()
     name = "wheel"
     for k, brake in enumerate(study.brakes):
-        res = study.traces.get((study.figure_controller, brake))
+        res = study.trace(study.figure_controller, brake)
         if res is not None:
             name = res.wheel_names[wheel]
             _draw(ax, view, res, f"C{k}", f"{brake} brake, " + _label(res), wheel)
     _finish(ax, view, name)
     ax.set_title(
-        f"{study.design}: {study.figure_scenario}, {study.figure_controller}, MR vs hydraulic",
+        f"{study.design}: {study.figure_scenario}, {study.figure_controller}, MR vs hydraulic "
+        f"({study.headline})",
         fontsize=10,
     )
     return fig
@@ -149,12 +157,14 @@ def torque_current_figure(study: Study) -> Figure:
     return fig
 
 
-def efficiency_matrix(study: Study, brake: str) -> np.ndarray:
-    """Efficiency per controller (rows) and scenario (columns) on ``brake`` (NaN: no stop)."""
+def efficiency_matrix(study: Study, brake: str, variant: str | None = None) -> np.ndarray:
+    """Efficiency per controller (rows) and scenario (columns) on ``brake`` in ``variant``
+    (default: the headline; NaN: no stop)."""
+    v = study.headline if variant is None else variant
     cell: Mapping[tuple[str, str], float] = {
         (r["controller"], r["scenario"]): r["efficiency"] if r["status"] == "stopped" else np.nan
         for r in study.rows
-        if r["brake"] == brake
+        if r["brake"] == brake and r["variant"] == v
     }
     return np.array(
         [[cell[(c, s.name)] for s in study.scenarios] for c in study.controllers], dtype=float
@@ -189,5 +199,66 @@ def efficiency_heatmap_figure(study: Study) -> Figure:
         ax.set_title(f"{brake} brake", fontsize=10)
     if im is not None:
         fig.colorbar(im, ax=list(axes), label="braking efficiency η [-]", shrink=0.8)
-    fig.suptitle(f"{study.design}: braking efficiency per controller and scenario", fontsize=11)
+    fig.suptitle(
+        f"{study.design}: braking efficiency per controller and scenario ({study.headline})",
+        fontsize=11,
+    )
+    return fig
+
+
+_MARKERS = "osD^vP*X"
+"""Marker per controller in :func:`variants_figure` (cycled)."""
+
+
+def variants_figure(
+    study: Study,
+    reference: str,
+    pairs: Sequence[Pair],
+    contrasts: Sequence[VariantContrast],
+) -> Figure:
+    """The headline variant's braking efficiency (y) against ``reference``'s (x) for every
+    straight stop, one panel per brake, a colour and marker per controller; below the
+    diagonal the headline variant is worse. Large open markers: each controller's mean over
+    the stops where both stopped.
+
+    ``pairs`` and ``contrasts``: :func:`~mrabs_ctrl.study.findings.variant_pairs` and
+    :func:`~mrabs_ctrl.study.findings.variant_contrast` of the study.
+    """
+    means = {(x.controller, x.brake): x for x in contrasts if x.reference == reference}
+    fig = Figure(figsize=(11.0, 5.0), layout="constrained")
+    axes = fig.subplots(1, len(study.brakes), sharex=True, sharey=True, squeeze=False)[0]
+    finite = [e for p in pairs for e in (p.efficiency, p.efficiency_reference) if np.isfinite(e)]
+    lo = min([*finite, 0.9]) - 0.02
+    for ax, brake in zip(axes, study.brakes, strict=True):
+        ax.plot([lo, 1.0], [lo, 1.0], color="0.5", lw=0.8, ls="--", label="equal")
+        for k, c in enumerate(study.controllers):
+            mine = [p for p in pairs if p.controller == c and p.brake == brake]
+            x = np.array([p.efficiency_reference for p in mine], dtype=float)
+            y = np.array([p.efficiency for p in mine], dtype=float)
+            m = _MARKERS[k % len(_MARKERS)]
+            mean = means[(c, brake)]
+            ax.scatter(x, y, s=14, color=f"C{k}", marker=m, alpha=0.75, lw=0)
+            ax.scatter(
+                [mean.mean_efficiency_reference],
+                [mean.mean_efficiency],
+                s=90,
+                facecolors="none",
+                edgecolors=f"C{k}",
+                marker=m,
+                lw=1.5,
+                label=f"{c}: cost {mean.cost:.1f} points" if mean.n else f"{c}: n/a",
+            )
+        ax.set_xlim(lo, 1.005)
+        ax.set_ylim(lo, 1.005)
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"efficiency η, {reference} [-]")
+        ax.set_ylabel(f"efficiency η, {study.headline} [-]")
+        ax.set_title(f"{brake} brake", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize="x-small", loc="upper left")
+    fig.suptitle(
+        f"{study.design}: {study.headline} against {reference}, every straight stop "
+        "(open markers: the mean)",
+        fontsize=11,
+    )
     return fig

@@ -2,12 +2,17 @@
 findings and the terminal's table come from here (nothing is written by hand).
 
 - :func:`best_per_scenario`: per scenario and brake, the controller with the highest braking
-  efficiency (ties: the shorter stop, then the study's controller order);
+  efficiency (ties: the shorter stop, then the study's controller order), in one variant
+  (default: the headline);
 - :func:`brake_contrast`: per controller, MR against hydraulic over the scenarios where both
-  stopped;
-- :func:`failed_checks`: every regulation-style check that failed, with the reason;
-- :func:`summary_table`: per controller and brake, the mean and worst efficiency over the
-  straight stops and the checks passed.
+  stopped, in one variant;
+- :func:`variant_contrast`: per controller and brake, the headline variant against each other
+  variant (``realistic`` against ``oracle``): the efficiency it costs over the straight stops
+  and the checks passed in each; :func:`variant_pairs`: the same per straight stop;
+- :func:`failed_checks`: every regulation-style check that failed, with the reason, in every
+  variant;
+- :func:`summary_table`: per variant, controller and brake, the mean and worst efficiency over
+  the straight stops and the checks passed.
 """
 
 from __future__ import annotations
@@ -23,18 +28,44 @@ __all__ = [
     "Best",
     "Contrast",
     "Failure",
+    "Pair",
     "SummaryRow",
+    "VariantContrast",
     "best_per_scenario",
     "brake_contrast",
     "failed_checks",
     "findings",
     "summary_table",
     "summary_text",
+    "variant_contrast",
+    "variant_pairs",
 ]
+
+POINTS = 100.0
+"""Efficiency points per unit of efficiency (a cost of 0.026 is 2.6 points)."""
 
 
 def _ok(r: dict[str, Any]) -> bool:
     return r["status"] == "stopped" and math.isfinite(r["efficiency"])
+
+
+def _in(study: Study, variant: str | None) -> list[dict[str, Any]]:
+    """The rows of one variant (None: the headline)."""
+    v = study.headline if variant is None else variant
+    return [r for r in study.rows if r["variant"] == v]
+
+
+def _straight(study: Study) -> list[str]:
+    """Names of the straight stops (one road, no extra options), in the set's order."""
+    return [
+        s.name
+        for s in study.scenarios
+        if s.name.startswith("straight_") and s.road_after is None and not s.kwargs
+    ]
+
+
+def _brake_name(brake: str) -> str:
+    return "MR" if brake == "mr" else brake
 
 
 @dataclass(frozen=True)
@@ -50,13 +81,15 @@ class Best:
     runner_up_efficiency: float
 
 
-def best_per_scenario(study: Study) -> list[Best]:
-    """Per scenario and brake, the stopped run with the highest efficiency."""
+def best_per_scenario(study: Study, variant: str | None = None) -> list[Best]:
+    """Per scenario and brake, the stopped run with the highest efficiency in ``variant``
+    (default: the headline)."""
     out = []
     order = {c: k for k, c in enumerate(study.controllers)}
+    rows = _in(study, variant)
     for s in study.scenarios:
         for b in study.brakes:
-            runs = [r for r in study.rows if r["scenario"] == s.name and r["brake"] == b]
+            runs = [r for r in rows if r["scenario"] == s.name and r["brake"] == b]
             runs = sorted(
                 (r for r in runs if _ok(r)),
                 key=lambda r: (-r["efficiency"], r["stopping_distance"], order[r["controller"]]),
@@ -92,14 +125,16 @@ class Contrast:
     largest_gap: float  # hydraulic minus MR stopping distance [m] (> 0: MR shorter)
 
 
-def brake_contrast(study: Study) -> list[Contrast]:
+def brake_contrast(study: Study, variant: str | None = None) -> list[Contrast]:
     """Per controller: how often each brake stops shorter, the mean efficiencies, and the
-    scenario of the largest stopping-distance difference."""
+    scenario of the largest stopping-distance difference, in ``variant`` (default: the
+    headline)."""
     out = []
     for c in study.controllers:
         pairs = []
         for s in study.scenarios:
-            mr, hy = study.row(c, "mr", s.name), study.row(c, "hydraulic", s.name)
+            mr = study.row(c, "mr", s.name, variant)
+            hy = study.row(c, "hydraulic", s.name, variant)
             if _ok(mr) and _ok(hy):
                 pairs.append((s.name, mr, hy))
         if not pairs:
@@ -126,6 +161,7 @@ def brake_contrast(study: Study) -> list[Contrast]:
 class Failure:
     """One failed check: the cell, the check and why."""
 
+    variant: str
     controller: str
     brake: str
     scenario: str
@@ -149,9 +185,9 @@ def _reason(r: dict[str, Any], check: str) -> str:
 
 
 def failed_checks(study: Study) -> list[Failure]:
-    """Every check that failed, in row order."""
+    """Every check that failed, in every variant, in row order."""
     return [
-        Failure(r["controller"], r["brake"], r["scenario"], c, _reason(r, c))
+        Failure(r["variant"], r["controller"], r["brake"], r["scenario"], c, _reason(r, c))
         for r in study.rows
         for c in CHECKS
         if r[f"check_{c}"] is False
@@ -160,8 +196,9 @@ def failed_checks(study: Study) -> list[Failure]:
 
 @dataclass(frozen=True)
 class SummaryRow:
-    """One controller on one brake over the whole study."""
+    """One controller on one brake over the whole study, in one variant."""
 
+    variant: str
     controller: str
     brake: str
     mean_efficiency: float
@@ -171,63 +208,256 @@ class SummaryRow:
     checks_run: int
 
 
-def summary_table(study: Study) -> list[SummaryRow]:
-    """Per controller and brake: efficiency over the straight stops, checks passed."""
+def summary_table(study: Study, variant: str | None = None) -> list[SummaryRow]:
+    """Per controller and brake in ``variant`` (default: every variant, variant-major):
+    efficiency over the straight stops, checks passed."""
     out = []
-    straight = {s.name for s in study.scenarios if s.name.startswith("straight_")}
+    straight = set(_straight(study))
+    for v in study.variants if variant is None else (variant,):
+        rows_v = _in(study, v)
+        for c in study.controllers:
+            for b in study.brakes:
+                rows = [r for r in rows_v if r["controller"] == c and r["brake"] == b]
+                eff = [
+                    (r["efficiency"], r["scenario"])
+                    for r in rows
+                    if r["scenario"] in straight and _ok(r)
+                ]
+                checks = [
+                    r[f"check_{k}"] for r in rows for k in CHECKS if r[f"check_{k}"] is not None
+                ]
+                worst = min(eff) if eff else (math.nan, None)
+                out.append(
+                    SummaryRow(
+                        v,
+                        c,
+                        b,
+                        sum(e for e, _ in eff) / len(eff) if eff else math.nan,
+                        worst[0],
+                        worst[1],
+                        sum(1 for x in checks if x),
+                        len(checks),
+                    )
+                )
+    return out
+
+
+@dataclass(frozen=True)
+class Pair:
+    """One straight stop of one controller on one brake in two variants."""
+
+    controller: str
+    brake: str
+    scenario: str
+    road: str
+    speed: float  # initial speed [m/s]
+    efficiency: float  # in the headline variant (NaN: it did not stop)
+    efficiency_reference: float  # in the reference variant (NaN: it did not stop)
+
+
+def variant_pairs(study: Study, reference: str) -> list[Pair]:
+    """Every straight stop of every controller and brake: the headline variant's efficiency
+    and ``reference``'s, controller-major, then brake, then the set's order."""
+    out = []
     for c in study.controllers:
         for b in study.brakes:
-            rows = [r for r in study.rows if r["controller"] == c and r["brake"] == b]
-            eff = [
-                (r["efficiency"], r["scenario"])
-                for r in rows
-                if r["scenario"] in straight and _ok(r)
-            ]
-            checks = [r[f"check_{k}"] for r in rows for k in CHECKS if r[f"check_{k}"] is not None]
-            worst = min(eff) if eff else (math.nan, None)
-            out.append(
-                SummaryRow(
-                    c,
-                    b,
-                    sum(e for e, _ in eff) / len(eff) if eff else math.nan,
-                    worst[0],
-                    worst[1],
-                    sum(1 for x in checks if x),
-                    len(checks),
+            for s in _straight(study):
+                a, r = study.row(c, b, s), study.row(c, b, s, reference)
+                out.append(
+                    Pair(
+                        c,
+                        b,
+                        s,
+                        a["road"],
+                        a["speed"],
+                        a["efficiency"] if _ok(a) else math.nan,
+                        r["efficiency"] if _ok(r) else math.nan,
+                    )
                 )
-            )
+    return out
+
+
+@dataclass(frozen=True)
+class VariantContrast:
+    """The headline variant against a reference variant, one controller on one brake."""
+
+    variant: str
+    reference: str
+    controller: str
+    brake: str
+    n: int  # straight stops where both stopped
+    mean_efficiency: float  # over those stops, headline variant
+    mean_efficiency_reference: float
+    cost: float  # mean of reference minus headline efficiency [points] (> 0: it costs)
+    largest_cost_scenario: str | None
+    largest_cost: float  # [points]
+    checks_passed: int
+    checks_run: int
+    checks_passed_reference: int
+    checks_run_reference: int
+
+
+def _checks(rows: list[dict[str, Any]]) -> tuple[int, int]:
+    done = [r[f"check_{k}"] for r in rows for k in CHECKS if r[f"check_{k}"] is not None]
+    return sum(1 for x in done if x), len(done)
+
+
+def variant_contrast(study: Study) -> list[VariantContrast]:
+    """Per other variant (reference), controller and brake: what the headline variant costs
+    in efficiency over the straight stops where both stopped (mean and largest, in points),
+    and the checks passed in each over the scenarios both ran."""
+    out = []
+    head = study.headline
+    for ref in study.variants[1:]:
+        pairs = variant_pairs(study, ref)
+        for c in study.controllers:
+            for b in study.brakes:
+                ok = [
+                    p
+                    for p in pairs
+                    if (p.controller, p.brake) == (c, b)
+                    and math.isfinite(p.efficiency)
+                    and math.isfinite(p.efficiency_reference)
+                ]
+                costs = [(POINTS * (p.efficiency_reference - p.efficiency), p.scenario) for p in ok]
+                big = max(costs, key=lambda x: x[0]) if costs else (math.nan, None)
+                mine = [r for r in _in(study, head) if (r["controller"], r["brake"]) == (c, b)]
+                theirs = [r for r in _in(study, ref) if (r["controller"], r["brake"]) == (c, b)]
+                n = len(ok)
+                out.append(
+                    VariantContrast(
+                        head,
+                        ref,
+                        c,
+                        b,
+                        n,
+                        sum(p.efficiency for p in ok) / n if n else math.nan,
+                        sum(p.efficiency_reference for p in ok) / n if n else math.nan,
+                        sum(x for x, _ in costs) / n if n else math.nan,
+                        big[1],
+                        big[0],
+                        *_checks(mine),
+                        *_checks(theirs),
+                    )
+                )
     return out
 
 
 def summary_text(study: Study) -> str:
-    """The terminal's short table."""
-    n_straight = sum(1 for s in study.scenarios if s.name.startswith("straight_"))
+    """The terminal's short table: the headline variant's mean and worst efficiency over the
+    straight stops and its checks, then each other variant's mean efficiency and checks, and
+    what the headline costs against it (points of efficiency)."""
+    n_straight = len(_straight(study))
+    head, others = study.headline, study.variants[1:]
     lines = [
         f"mrabs compare: {study.design}, {len(study.rows)} stops "
-        f"({len(study.controllers)} controllers x {len(study.brakes)} brakes x "
+        f"({len(study.variants)} variant{'s' if len(study.variants) > 1 else ''} x "
+        f"{len(study.controllers)} controllers x {len(study.brakes)} brakes x "
         f"{len(study.scenarios)} scenarios){' [quick]' if study.quick else ''}",
-        f"{'controller':<11} {'brake':<10} {'mean eta':>8} {'worst eta':>9}  {'worst on':<34}"
-        f" {'checks':>7}",
     ]
-    for r in summary_table(study):
-        checks = f"{r.checks_passed}/{r.checks_run}" if r.checks_run else "-"
-        lines.append(
-            f"{r.controller:<11} {r.brake:<10} {_f(r.mean_efficiency, '8.3f')} "
-            f"{_f(r.worst_efficiency, '9.3f')}  {r.worst_scenario or '-':<34} {checks:>7}"
-        )
+    head_cols = f"{'mean eta':>8} {'worst eta':>9}  {'worst on':<30} {'checks':>7}"
+    other_cols = f"  {'mean eta':>8} {'checks':>7} {'cost':>5}"
+    lines.append(
+        f"{'':<22} {_rule(head, len(head_cols))}"
+        + "".join(f"  {_rule(v, len(other_cols) - 2)}" for v in others)
+    )
+    lines.append(f"{'controller':<11} {'brake':<10} {head_cols}" + other_cols * len(others))
+    by = {(r.variant, r.controller, r.brake): r for r in summary_table(study)}
+    cost = {(x.reference, x.controller, x.brake): x.cost for x in variant_contrast(study)}
+    for c in study.controllers:
+        for b in study.brakes:
+            r = by[(head, c, b)]
+            line = (
+                f"{c:<11} {b:<10} {_f(r.mean_efficiency, '8.3f')} "
+                f"{_f(r.worst_efficiency, '9.3f')}  {r.worst_scenario or '-':<30} "
+                f"{_checks_text(r):>7}"
+            )
+            for v in others:
+                o = by[(v, c, b)]
+                line += (
+                    f"  {_f(o.mean_efficiency, '8.3f')} {_checks_text(o):>7} "
+                    f"{_f(cost[(v, c, b)], '5.1f')}"
+                )
+            lines.append(line)
     lines.append(
         f"eta: braking efficiency (demand-limited ideal / actual distance) over the "
         f"{n_straight} straight stops; checks: regulation-style checks passed / run"
     )
+    for v in study.variants:
+        lines.append(f"{v}: {study.variant(v).describe(study.default_road)}")
+    if others:
+        lines.append(
+            f"cost: mean efficiency points {head} loses against the variant over the straight "
+            "stops where both stopped"
+        )
     return "\n".join(lines)
+
+
+def _rule(label: str, width: int) -> str:
+    """``label`` centred in a rule of dashes ``width`` characters wide."""
+    return f" {label} ".center(width, "-")
+
+
+def _checks_text(r: SummaryRow) -> str:
+    return f"{r.checks_passed}/{r.checks_run}" if r.checks_run else "-"
 
 
 def _f(x: float, spec: str) -> str:
     return f"{'n/a':>{spec.split('.')[0]}}" if not math.isfinite(x) else format(x, spec)
 
 
+def _contrast_sentence(x: VariantContrast) -> str:
+    what = f"{x.controller} on the {_brake_name(x.brake)} brake"
+    if x.n == 0:
+        return f"{what}: no straight stop where both {x.variant} and {x.reference} stopped."
+    verb = "costs" if x.cost >= 0 else "gains"
+    checks = (
+        f"; checks passed: {x.checks_passed}/{x.checks_run} {x.variant}, "
+        f"{x.checks_passed_reference}/{x.checks_run_reference} {x.reference}"
+        if x.checks_run or x.checks_run_reference
+        else ""
+    )
+    return (
+        f"{what}: the {x.variant} variant {verb} {abs(x.cost):.1f} points of efficiency on "
+        f"average against {x.reference} (mean eta {x.mean_efficiency:.3f} against "
+        f"{x.mean_efficiency_reference:.3f} over {x.n} straight stops); the largest cost is "
+        f"{x.largest_cost:.1f} points on {x.largest_cost_scenario}{checks}."
+    )
+
+
+def _variant_findings(study: Study) -> list[str]:
+    """The headline against each other variant: what each is, the range per brake over the
+    controllers, then one sentence per controller and brake."""
+    out = [
+        f"{v} variant{' (the headline)' if v == study.headline else ''}: "
+        f"{study.variant(v).describe(study.default_road)}."
+        for v in study.variants
+    ]
+    contrasts = variant_contrast(study)
+    for ref in study.variants[1:]:
+        for b in study.brakes:
+            xs = [
+                x
+                for x in contrasts
+                if x.reference == ref and x.brake == b and x.n and x.controller != "none"
+            ]
+            if not xs:
+                continue
+            lo, hi = min(xs, key=lambda x: x.cost), max(xs, key=lambda x: x.cost)
+            out.append(
+                f"{_brake_name(b)} brake, every ABS controller: {study.headline} against {ref} "
+                f"costs from {lo.cost:.1f} points ({lo.controller}) to {hi.cost:.1f} points "
+                f"({hi.controller}) of mean efficiency over the straight stops."
+            )
+        out += [_contrast_sentence(x) for x in contrasts if x.reference == ref]
+    return out
+
+
 def findings(study: Study) -> dict[str, list[str]]:
-    """The report's findings as sentences, by section, each computed from the rows."""
+    """The report's findings as sentences, by section, each computed from the rows: the best
+    controller per scenario and MR against hydraulic in the headline variant, the headline
+    against the other variants, and every failed check of every variant."""
+    head = study.headline
     bests = best_per_scenario(study)
     best = [
         f"{b.scenario}, {b.brake} brake: {b.controller} (eta = {b.efficiency:.4f}, "
@@ -245,7 +475,8 @@ def findings(study: Study) -> dict[str, list[str]]:
         tally = ", ".join(f"{c} in {n}" for n, c in counts)
         best.insert(
             study.brakes.index(brake),
-            f"{brake} brake: the best controller is {tally} of {len(wins)} scenarios.",
+            f"{brake} brake, {head} variant: the best controller is {tally} of {len(wins)} "
+            "scenarios.",
         )
     contrast = []
     for c in brake_contrast(study):
@@ -254,26 +485,33 @@ def findings(study: Study) -> dict[str, list[str]]:
             continue
         side = "MR" if c.largest_gap > 0 else "hydraulic"
         contrast.append(
-            f"{c.controller}: the MR brake stops shorter in {c.mr_shorter} of {c.n} scenarios, "
-            f"the hydraulic brake in {c.hydraulic_shorter}; mean efficiency MR "
+            f"{c.controller} ({head}): the MR brake stops shorter in {c.mr_shorter} of {c.n} "
+            f"scenarios, the hydraulic brake in {c.hydraulic_shorter}; mean efficiency MR "
             f"{c.mean_efficiency_mr:.3f} against hydraulic {c.mean_efficiency_hydraulic:.3f}; "
             f"the largest difference is on {c.largest_gap_scenario}, where the {side} brake "
             f"stops {abs(c.largest_gap):.2f} m shorter."
         )
     fails = failed_checks(study)
     failed = [
-        f"{f.controller}, {f.brake} brake, {f.scenario}: check {f.check} failed ({f.reason})."
+        f"{f.variant}: {f.controller}, {f.brake} brake, {f.scenario}: check {f.check} failed "
+        f"({f.reason})."
         for f in fails
     ]
-    n_run = sum(1 for r in study.rows for c in CHECKS if r[f"check_{c}"] is not None)
-    if not n_run:
+    tallies = []
+    for v in study.variants:
+        n_run = sum(1 for r in _in(study, v) for c in CHECKS if r[f"check_{c}"] is not None)
+        n_fail = sum(1 for f in fails if f.variant == v)
+        if n_run:
+            tallies.append(f"{n_fail} of {n_run} regulation-style checks failed in {v}")
+    if not tallies:
         failed = ["No regulation-style check was run (quick set)."]
-    elif not fails:
-        failed = [f"All {n_run} regulation-style checks passed."]
     else:
-        failed.insert(0, f"{len(fails)} of {n_run} regulation-style checks failed:")
-    return {
+        failed.insert(0, "; ".join(tallies) + (":" if fails else "."))
+    out = {
         "best controller per scenario": best,
         "MR against hydraulic": contrast,
-        "failed checks": failed,
     }
+    if len(study.variants) > 1:
+        out[f"{head} against {', '.join(study.variants[1:])}"] = _variant_findings(study)
+    out["failed checks"] = failed
+    return out

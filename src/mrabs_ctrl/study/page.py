@@ -13,13 +13,14 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from .findings import findings, summary_table
+from .findings import POINTS, findings, summary_table, variant_contrast, variant_pairs
 from .run import Study
-from .scenarios import CHECKS
+from .scenarios import CHECKS, KMH
 
 __all__ = ["TABLE_KEYS", "report_html"]
 
 TABLE_KEYS: tuple[str, ...] = (
+    "variant",
     "controller",
     "brake",
     "scenario",
@@ -32,6 +33,7 @@ TABLE_KEYS: tuple[str, ...] = (
     "slip_rms",
     "peak_current",
     "max_pitch",
+    "speed_estimate_rms",
 )
 """Columns of the page's results table (every column is in results.csv / results.json)."""
 
@@ -95,6 +97,84 @@ def _figures(figures: Mapping[str, bytes], captions: Mapping[str, str]) -> str:
     return "\n".join(out)
 
 
+def _variants(study: Study) -> str:
+    rows = []
+    for v in study.variants:
+        d = study.variant(v)
+        rows.append(
+            (
+                v + (" (headline)" if v == study.headline else ""),
+                d.sensing,
+                "oracle (0.9 of the true road's peak slip)" if d.slip_ref is None else d.slip_ref,
+                study.default_road if d.design_road == "default" else "each stop's first road",
+                d.purpose,
+            )
+        )
+    return _table(
+        ("variant", "sensing", "slip reference", "controllers designed on", "what for"), rows
+    )
+
+
+def _side_by_side(study: Study, ref: str) -> str:
+    """The headline against ``ref``: per controller and brake, then per road and speed."""
+    head = study.headline
+    per = [
+        (
+            x.controller,
+            x.brake,
+            x.mean_efficiency,
+            x.mean_efficiency_reference,
+            x.cost,
+            x.largest_cost,
+            x.largest_cost_scenario,
+            f"{x.checks_passed}/{x.checks_run}" if x.checks_run else "",
+            f"{x.checks_passed_reference}/{x.checks_run_reference}"
+            if x.checks_run_reference
+            else "",
+        )
+        for x in variant_contrast(study)
+        if x.reference == ref
+    ]
+    top = _table(
+        (
+            "controller",
+            "brake",
+            f"mean eta {head}",
+            f"mean eta {ref}",
+            "cost [points]",
+            "largest cost [points]",
+            "on",
+            f"checks {head}",
+            f"checks {ref}",
+        ),
+        per,
+    )
+    pairs = variant_pairs(study, ref)
+    speeds = list(dict.fromkeys(p.speed for p in pairs))
+    grid: dict[tuple[str, str, str], dict[float, Any]] = {}
+    for p in pairs:
+        grid.setdefault((p.controller, p.brake, p.road), {})[p.speed] = p
+    head_cols = ["controller", "brake", "road"]
+    for v in speeds:
+        kmh = f"{v / KMH:.0f} km/h"
+        head_cols += [f"{kmh}: {head}", f"{kmh}: {ref}", f"{kmh}: cost [points]"]
+    body = []
+    for (c, b, road), by_speed in grid.items():
+        line: list[Any] = [c, b, road]
+        for v in speeds:
+            p = by_speed.get(v)
+            a, r = (math.nan, math.nan) if p is None else (p.efficiency, p.efficiency_reference)
+            line += [a, r, POINTS * (r - a)]
+        body.append(line)
+    note = (
+        "<p>eta: braking efficiency over the straight stops; cost: efficiency points the "
+        f"{_e(head)} variant loses against {_e(ref)} (100 × (eta {_e(ref)} − eta "
+        f"{_e(head)}); negative: it gains), the mean over the straight stops where both "
+        "stopped; checks: regulation-style checks passed / run in each variant.</p>"
+    )
+    return note + top + f"<h3>Per road and speed</h3>\n{_table(head_cols, body)}"
+
+
 def report_html(
     study: Study,
     figures: Mapping[str, bytes],
@@ -111,8 +191,10 @@ def report_html(
         for title, items in found.items()
     )
     sections.append(("findings", "Findings", body))
+    sections.append(("variants", "Variants", _variants(study)))
     summ = [
         (
+            r.variant,
             r.controller,
             r.brake,
             r.mean_efficiency,
@@ -128,6 +210,7 @@ def report_html(
             "Summary",
             _table(
                 (
+                    "variant",
                     "controller",
                     "brake",
                     "mean eta (straight stops)",
@@ -139,6 +222,8 @@ def report_html(
             ),
         )
     )
+    for ref in study.variants[1:]:
+        sections.append((f"vs-{ref}", f"{study.headline} against {ref}", _side_by_side(study, ref)))
     checks = [(f"check_{c.name}", c.rule) for c in CHECKS.values()]
     scen = [
         (
@@ -181,7 +266,8 @@ def report_html(
         '<html lang="en"><head><meta charset="utf-8">',
         f"<title>{_e(title)}</title><style>{_STYLE}</style></head><body>",
         f"<h1>{_e(title)}</h1>",
-        f"<p>{len(study.rows)} stops: {len(study.controllers)} controllers × "
+        f"<p>{len(study.rows)} stops: {len(study.variants)} variants × "
+        f"{len(study.controllers)} controllers × "
         f"{len(study.brakes)} brakes × {len(study.scenarios)} scenarios. Every number is in "
         "results.csv and results.json next to this file.</p>",
         f"<nav>{toc}</nav>",

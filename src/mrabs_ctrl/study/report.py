@@ -55,12 +55,24 @@ def _jsonable(x: Any) -> Any:
 
 
 def results_dict(study: Study) -> dict[str, Any]:
-    """``results.json``: the set, the checks' rules and every row (strict JSON: NaN is null)."""
+    """``results.json``: the variants, the set, the checks' rules and every row (strict JSON:
+    NaN is null)."""
     return _jsonable(
         {
             "design": study.design,
             "kind": study.kind,
             "quick": study.quick,
+            "default_road": study.default_road,
+            "variants": [
+                {
+                    "name": v,
+                    "sensing": study.variant(v).sensing,
+                    "slip_ref": study.variant(v).slip_ref,
+                    "design_road": study.variant(v).design_road,
+                    "description": study.variant(v).describe(study.default_road),
+                }
+                for v in study.variants
+            ],
             "controllers": list(study.controllers),
             "brakes": list(study.brakes),
             "scenarios": [
@@ -71,6 +83,7 @@ def results_dict(study: Study) -> dict[str, Any]:
                     "road_after": s.road_after,
                     "jump_speed": s.jump_speed,
                     "checks": list(s.checks),
+                    "kwargs": dict(s.kwargs),
                 }
                 for s in study.scenarios
             ],
@@ -103,16 +116,23 @@ def figure_captions(study: Study) -> dict[str, str]:
     out = {}
     for v in VIEWS if study.traces else ():
         out[f"controllers_{v}"] = (
-            f"{v} against time, {study.figure_scenario}: every "
+            f"{v} against time, {study.figure_scenario} ({study.headline} variant): every "
             "controller, MR brake left, hydraulic right"
         )
     for v in VIEWS if study.traces else ():
         out[f"brakes_{v}"] = (
-            f"{v} against time, {study.figure_scenario}: "
+            f"{v} against time, {study.figure_scenario} ({study.headline} variant): "
             f"{study.figure_controller} on the MR and the hydraulic brake"
         )
     out["torque_current"] = "brake torque against command current, MR and hydraulic, per wheel"
-    out["efficiency_heatmap"] = "braking efficiency per controller and scenario, per brake"
+    out["efficiency_heatmap"] = (
+        f"braking efficiency per controller and scenario, per brake ({study.headline} variant)"
+    )
+    for ref in study.variants[1:]:
+        out[f"variants_{ref}"] = (
+            f"braking efficiency of every straight stop, {study.headline} variant against "
+            f"{ref}, per brake and controller (on the diagonal: equal; open markers: the mean)"
+        )
     for lv in study.loops:
         out[f"bode_{lv.controller}_{lv.brake}"] = (
             f"Bode plot of the designed {lv.controller} loop L = C P on the {lv.brake} brake "
@@ -139,7 +159,9 @@ def _makers(study: Study) -> dict[str, Callable[[], Any]]:
         controllers_figure,
         efficiency_heatmap_figure,
         torque_current_figure,
+        variants_figure,
     )
+    from .findings import variant_contrast, variant_pairs
 
     makers: dict[str, Callable[[], Any]] = {}
     if study.traces:
@@ -149,6 +171,10 @@ def _makers(study: Study) -> dict[str, Callable[[], Any]]:
             makers[f"brakes_{v}"] = lambda v=v: brakes_figure(study, v)
     makers["torque_current"] = lambda: torque_current_figure(study)
     makers["efficiency_heatmap"] = lambda: efficiency_heatmap_figure(study)
+    for ref in study.variants[1:]:
+        makers[f"variants_{ref}"] = lambda ref=ref: variants_figure(
+            study, ref, variant_pairs(study, ref), variant_contrast(study)
+        )
     for lv in study.loops:
         title = f"{lv.controller} loop, {study.design}, {lv.brake} brake, {lv.road}"
         makers[f"bode_{lv.controller}_{lv.brake}"] = lambda lv=lv, t=title: bode_figure(

@@ -1,16 +1,21 @@
-"""Run the study: every controller on both brakes over the study's stops.
+"""Run the study: every controller on both brakes over the study's stops, in each variant.
 
 A controller given by name is designed separately for each brake (the design with that
-brake, as :func:`~mrabs_ctrl.compare.compare_brakes` does) and for the road each stop starts
-on: one design per (controller, brake, road), shared by every stop that starts on that road.
-The fixed-rule kinds are built with ``make_controller(name, design_with_brake, road=road)``;
-the designed kinds (PID, SMC, fuzzy) from their design records (``design_pid(...,
-road=road)``, then ``record.controller(design_with_brake)``: what the registry's factory does,
-the same gains), whose loops on the figure road give the Bode figures. Each stop is then
-:func:`~mrabs_ctrl.simulate.simulate` of that design with ``brake=`` and the scenario's
-options, so a row equals ``mrabs simulate --json`` of the design file with that ``brake``
-(``mrabs simulate`` designs the controller for the file's own brake; :mod:`.scenarios` gives
-the options).
+brake, as :func:`~mrabs_ctrl.compare.compare_brakes` does) and for the road its variant
+designs on (:meth:`~.scenarios.Variant.road_for`): the design's ``default_road`` in the
+``realistic`` variant (one design per controller and brake), the road each stop starts on in
+the ``oracle`` variant. One design per (controller, brake, road) serves every stop of every
+variant that designs on that road (the designs do not depend on the sensing). The fixed-rule
+kinds are built with ``make_controller(name, design_with_brake, road=road)``; the designed
+kinds (PID, SMC, fuzzy) from their design records (``design_pid(..., road=road)``, then
+``record.controller(design_with_brake)``: what the registry's factory does, the same gains),
+whose loops give the Bode figures. Each stop is then :func:`~mrabs_ctrl.simulate.simulate`
+of that design with ``brake=`` and the variant's and the scenario's options
+(:meth:`~.scenarios.StudyScenario.options`), so a row equals ``simulate(design_with_brake,
+make_controller(name, design_with_brake, road=design_road), **options)``; where the design
+road is the stop's first road (every ``oracle`` row, and the ``realistic`` rows that start on
+the default road) that is ``mrabs simulate --json`` of the design file with that ``brake``,
+``--sensing`` and road options.
 
 The design records run in worker processes (:mod:`._workers`: python-control holds the GIL);
 the stops run on a thread pool as soon as their controller exists (the compiled simulator
@@ -41,7 +46,16 @@ from ..errors import InputError, MrabsError
 from ..simulate import SimResult, simulate
 from ..tyre import get_road
 from ._workers import RECORD_DESIGNERS, build, design_pool, one_line, stop_workers, submit_design
-from .scenarios import CHECKS, FIGURE_ROAD, FIGURE_SPEED, StudyScenario, study_scenarios
+from .scenarios import (
+    CHECKS,
+    FIGURE_ROAD,
+    FIGURE_SPEED,
+    VARIANTS,
+    StudyScenario,
+    Variant,
+    check_variants,
+    study_scenarios,
+)
 
 __all__ = [
     "BRAKES",
@@ -66,7 +80,7 @@ SWEEP_VALUES: tuple[float, ...] = (24.0, 48.0, 96.0, 200.0)
 """Supply voltages of the study's actuator sweep [V] (docs/actuator_sweep.md's range)."""
 SWEEP_CONTROLLERS: tuple[str, ...] = ("smc", "bang_bang")
 """Controllers of the actuator sweep (designed per swept value: the fast designs)."""
-_ID_KEYS = ("controller", "brake", "scenario", "road", "road_after", "speed", "status")
+_ID_KEYS = ("variant", "controller", "brake", "scenario", "road", "road_after", "speed", "status")
 
 
 @dataclass(frozen=True)
@@ -120,20 +134,26 @@ class Study:
     design : str
     kind : str
         ``"motorcycle"`` or ``"quarter_car"``.
+    default_road : str
+        The design's ``default_road`` (where the ``realistic`` variant designs).
     quick : bool
+    variants : tuple of str
+        Keys of :data:`~.scenarios.VARIANTS`; the first is the headline.
     controllers, brakes : tuple of str
     scenarios : tuple of StudyScenario
     rows : tuple of dict
-        Controller-major, then brake, then scenario. Keys: ``controller``, ``brake``,
-        ``scenario``, ``road``, ``road_after``, ``speed`` [m/s], ``status``, every scalar
-        metric of :func:`~mrabs_ctrl.metrics.compute_metrics` (``per_wheel`` dropped),
-        ``note`` (None unless a metric is undefined or the controller refused),
-        ``locked_wheels`` (names of the wheels with ``lock_time > 0``, space-separated), and
-        ``check_<name>`` per :data:`~.scenarios.CHECKS` (None where it does not apply).
+        Variant-major, then controller, then brake, then scenario. Keys: ``variant``,
+        ``controller``, ``brake``, ``scenario``, ``road``, ``road_after``, ``speed`` [m/s],
+        ``status``, every scalar metric of :func:`~mrabs_ctrl.metrics.compute_metrics`
+        (``per_wheel`` dropped), ``note`` (None unless a metric is undefined or the
+        controller refused), ``locked_wheels`` (names of the wheels with ``lock_time > 0``,
+        space-separated), and ``check_<name>`` per :data:`~.scenarios.CHECKS` (None where it
+        does not apply).
     traces : mapping
-        ``(controller, brake)`` -> SimResult of the figure stop.
+        ``(variant, controller, brake)`` -> SimResult of the figure stop.
     figure_scenario, figure_controller : str
     loops : tuple of LoopView
+        The designed loops the headline variant runs on the figure stop.
     torque : tuple of TorqueView
     sweep : ActuatorSweep or None
         None under ``quick`` (or when the design rejects every swept value).
@@ -144,12 +164,14 @@ class Study:
 
     design: str
     kind: str
+    default_road: str
     quick: bool
+    variants: tuple[str, ...]
     controllers: tuple[str, ...]
     brakes: tuple[str, ...]
     scenarios: tuple[StudyScenario, ...]
     rows: tuple[dict[str, Any], ...]
-    traces: Mapping[tuple[str, str], SimResult] = field(repr=False)
+    traces: Mapping[tuple[str, str, str], SimResult] = field(repr=False)
     figure_scenario: str
     figure_controller: str
     loops: tuple[LoopView, ...] = field(repr=False)
@@ -157,15 +179,39 @@ class Study:
     sweep: ActuatorSweep | None = field(repr=False)
     timings: Mapping[str, float] = field(default_factory=dict, repr=False, compare=False)
 
-    def row(self, controller: str, brake: str, scenario: str) -> dict[str, Any]:
-        """The row of one cell; ``KeyError`` names the choices."""
+    @property
+    def headline(self) -> str:
+        """The first variant: the one the report leads with."""
+        return self.variants[0]
+
+    def variant(self, name: str) -> Variant:
+        """The definition of one of the study's variants."""
+        return VARIANTS[name]
+
+    def row(
+        self, controller: str, brake: str, scenario: str, variant: str | None = None
+    ) -> dict[str, Any]:
+        """The row of one cell (``variant``: default the headline); ``KeyError`` names the
+        choices."""
+        v = self.headline if variant is None else variant
         for r in self.rows:
-            if (r["controller"], r["brake"], r["scenario"]) == (controller, brake, scenario):
+            if (r["variant"], r["controller"], r["brake"], r["scenario"]) == (
+                v,
+                controller,
+                brake,
+                scenario,
+            ):
                 return r
         raise KeyError(
-            f"no row ({controller}, {brake}, {scenario}): controllers "
-            f"{', '.join(self.controllers)}; scenarios {', '.join(s.name for s in self.scenarios)}"
+            f"no row ({v}, {controller}, {brake}, {scenario}): variants "
+            f"{', '.join(self.variants)}; controllers {', '.join(self.controllers)}; "
+            f"scenarios {', '.join(s.name for s in self.scenarios)}"
         )
+
+    def trace(self, controller: str, brake: str, variant: str | None = None) -> SimResult | None:
+        """The figure stop of one controller on one brake (``variant``: default the headline),
+        or None."""
+        return self.traces.get((self.headline if variant is None else variant, controller, brake))
 
 
 def _figure_scenario(scenarios: Sequence[StudyScenario]) -> StudyScenario | None:
@@ -189,10 +235,17 @@ def _select(
     return tuple(s for s in scens if s.name in set(only))
 
 
-def study_size(design: Design, *, quick: bool = False, controllers: Sequence[str] = ()) -> int:
-    """Number of stops :func:`run_study` runs (for a progress bar)."""
+def study_size(
+    design: Design,
+    *,
+    quick: bool = False,
+    controllers: Sequence[str] = (),
+    variants: Sequence[str] = (),
+) -> int:
+    """Number of stops :func:`run_study` runs (for a progress bar; ``()``: the defaults)."""
     n_c = len(controllers) or len(STUDY_CONTROLLERS)
-    return n_c * len(BRAKES) * len(study_scenarios(design, quick=quick))
+    n_v = len(check_variants(variants)) if variants else len(VARIANTS)
+    return n_v * n_c * len(BRAKES) * len(study_scenarios(design, quick=quick))
 
 
 def _check_args(controllers: Sequence[str], jobs: int | None) -> tuple[str, ...]:
@@ -218,10 +271,16 @@ def _plain(x: Any) -> Any:
 
 
 def _row(
-    design: Design, name: str, brake: str, scen: StudyScenario, res: SimResult | str
+    design: Design,
+    variant: str,
+    name: str,
+    brake: str,
+    scen: StudyScenario,
+    res: SimResult | str,
 ) -> dict[str, Any]:
     """One study row from a stop, or from a refusal / failure message (a str)."""
     row: dict[str, Any] = {
+        "variant": variant,
         "controller": name,
         "brake": brake,
         "scenario": scen.name,
@@ -291,11 +350,16 @@ _DESIGN_COST = {"smc": 0, "fuzzy": 1, "pid": 2}
 (about 2 s each, its worst-case margin grid) are computed."""
 
 
-def _design_order(cell: tuple[str, str, str]) -> tuple[int, int, float]:
+def _design_order(
+    cell: tuple[str, str, str], load: Mapping[str, int]
+) -> tuple[int, bool, int, float]:
     """Fast designs first; per kind the hydraulic brake's first (its transport delay makes
-    the PID's crossover search take about twice as long), then the roads with the longest
-    stops (lowest peak friction) first, so the last design leaves the shortest stops."""
-    return _DESIGN_COST.get(cell[0], 3), cell[1] != "hydraulic", get_road(cell[2]).peak_mu
+    the PID's crossover search take about twice as long), then the roads with the most stops
+    (``load``: the default road of the realistic variant carries all of its stops), then
+    those with the longest stops (lowest peak friction), so the last design leaves the
+    shortest work."""
+    kind, brake, road = cell
+    return _DESIGN_COST.get(kind, 3), brake != "hydraulic", -load[road], get_road(road).peak_mu
 
 
 def run_study(
@@ -303,9 +367,11 @@ def run_study(
     *,
     quick: bool = False,
     controllers: Sequence[str] = STUDY_CONTROLLERS,
+    variants: Sequence[str] = tuple(VARIANTS),
     jobs: int | None = None,
     on_stop: Callable[[], None] | None = None,
     only: Sequence[str] | None = None,
+    scenarios: Sequence[StudyScenario] | None = None,
 ) -> Study:
     """Run the study of ``design`` (module docstring).
 
@@ -317,14 +383,18 @@ def run_study(
         The quick set of :func:`~.scenarios.study_scenarios` (and no actuator sweep).
     controllers : sequence of str
         Registry names (default :data:`STUDY_CONTROLLERS`).
+    variants : sequence of str
+        Keys of :data:`~.scenarios.VARIANTS` (default: all, the headline first).
     jobs : int, optional
         Threads for the stops (default: the number of cores).
     on_stop : callable, optional
         Called once per finished stop (a progress bar's ``update``).
     only : sequence of str, optional
         Run only these scenarios of the set (by name; for tests and partial reruns). The
-        figures' stop and the design records of the figure road are there only when the
-        figure stop is among them.
+        figures' stop and the designed loops are there only when the figure stop is among
+        them.
+    scenarios : sequence of StudyScenario, optional
+        Run these instead of :func:`~.scenarios.study_scenarios` (distinct names).
 
     Returns
     -------
@@ -333,38 +403,51 @@ def run_study(
     Raises
     ------
     InputError
-        Unknown or repeated controller names, ``jobs`` not a whole number >= 1.
+        Unknown or repeated controller, variant or scenario names, ``jobs`` not a whole
+        number >= 1.
     """
     t_start = time.perf_counter()
     names = _check_args(controllers, jobs)
+    vdefs = [VARIANTS[v] for v in check_variants(variants)]
     n_jobs = max(1, jobs or os.cpu_count() or 1)
-    scens = _select(study_scenarios(design, quick=quick), only)
+    if scenarios is None:
+        base = study_scenarios(design, quick=quick)
+    else:
+        base = tuple(scenarios)
+        if not base or len({s.name for s in base}) != len(base):
+            raise InputError("the study needs scenarios with distinct names")
+    scens = _select(base, only)
     fig = _figure_scenario(scens)
     fig_ctrl = FIGURE_CONTROLLER if FIGURE_CONTROLLER in names else names[0]
-    first_roads = tuple(dict.fromkeys(s.road for s in scens))
+    fig_road = None if fig is None else vdefs[0].road_for(design, fig)
+    # the road each variant designs each scenario's controllers on
+    on_road = {(v.name, s.name): v.road_for(design, s) for v in vdefs for s in scens}
+    load = {r: list(on_road.values()).count(r) for r in dict.fromkeys(on_road.values())}
     designs = {b: dataclasses.replace(design, brake=b) for b in BRAKES}
-    cells = [(n, b, r) for n in names for b in BRAKES for r in first_roads]
+    cells = [(n, b, r) for n in names for b in BRAKES for r in load]
     loops: list[LoopView] = []
-    futures: dict[tuple[str, str, str], Future] = {}
+    futures: dict[tuple[str, str, str, str], Future] = {}
 
-    def stop(name: str, brake: str, s: StudyScenario, ctrl: Controller | str) -> Any:
+    def stop(v: Variant, name: str, brake: str, s: StudyScenario, ctrl: Controller | str) -> Any:
         d = designs[brake]
         if isinstance(ctrl, str):
-            out: Any = (_row(d, name, brake, s, ctrl), None)
+            out: Any = (_row(d, v.name, name, brake, s, ctrl), None)
         else:
             try:
-                res = simulate(d, ctrl, brake=brake, **s.options())
-                out = (_row(d, name, brake, s, res), res if s is fig else None)
+                res = simulate(d, ctrl, brake=brake, **s.options(v))
+                out = (_row(d, v.name, name, brake, s, res), res if s is fig else None)
             except MrabsError as exc:
-                out = (_row(d, name, brake, s, f"stop failed: {one_line(exc)}"), None)
+                out = (_row(d, v.name, name, brake, s, f"stop failed: {one_line(exc)}"), None)
         if on_stop is not None:
             on_stop()
         return out
 
     def submit(cell: tuple[str, str, str], ctrl: Controller | str) -> None:
-        for s in scens:
-            if s.road == cell[2]:
-                futures[(cell[0], cell[1], s.name)] = pool.submit(stop, cell[0], cell[1], s, ctrl)
+        for v in vdefs:
+            for s in scens:
+                if on_road[(v.name, s.name)] == cell[2]:
+                    key = (v.name, cell[0], cell[1], s.name)
+                    futures[key] = pool.submit(stop, v, cell[0], cell[1], s, ctrl)
 
     procs = design_pool(n_jobs, any(n in RECORD_DESIGNERS for n in names))
     threads: ThreadPoolExecutor | None = None
@@ -372,7 +455,10 @@ def run_study(
         # the design records first (a forked worker must start before any thread does) ...
         records = {
             c: submit_design(procs, c[0], designs[c[1]], c[2])
-            for c in sorted((c for c in cells if c[0] in RECORD_DESIGNERS), key=_design_order)
+            for c in sorted(
+                (c for c in cells if c[0] in RECORD_DESIGNERS),
+                key=lambda c: _design_order(c, load),
+            )
         }
         pool = threads = ThreadPoolExecutor(n_jobs)
         # ... then the fixed-rule controllers, whose stops keep the threads busy meanwhile
@@ -385,7 +471,7 @@ def run_study(
                 submit(c, rec)
                 continue
             submit(c, rec.controller(designs[c[1]]))
-            if c[2] == FIGURE_ROAD and fig is not None:
+            if c[2] == fig_road:
                 loops.append(_bode_view(c[0], c[1], designs[c[1]], rec))
         t_designs = time.perf_counter() - t_start
         t0 = time.perf_counter()
@@ -406,17 +492,20 @@ def run_study(
         if procs is not None:
             procs.shutdown(wait=True, cancel_futures=True)
     rows, traces = [], {}
-    for name in names:
-        for brake in BRAKES:
-            for s in scens:
-                row, res = done[(name, brake, s.name)]
-                rows.append(row)
-                if res is not None:
-                    traces[(name, brake)] = res
+    for v in vdefs:
+        for name in names:
+            for brake in BRAKES:
+                for s in scens:
+                    row, res = done[(v.name, name, brake, s.name)]
+                    rows.append(row)
+                    if res is not None:
+                        traces[(v.name, name, brake)] = res
     return Study(
         design=design.name,
         kind=design.vehicle.kind,
+        default_road=design.default_road,
         quick=quick,
+        variants=tuple(v.name for v in vdefs),
         controllers=names,
         brakes=BRAKES,
         scenarios=scens,

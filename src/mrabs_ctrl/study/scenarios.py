@@ -31,7 +31,7 @@ stop fails every check.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +43,7 @@ __all__ = [
     "ADHESION_MIN",
     "APPROACH_TIME",
     "CHECKS",
+    "EXTRA_SCENARIOS",
     "FIGURE_ROAD",
     "FIGURE_SPEED",
     "JUMP_SPEED",
@@ -52,8 +53,11 @@ __all__ = [
     "R78_HIGH",
     "R78_LOW",
     "STRAIGHT_SPEEDS",
+    "VARIANTS",
     "Check",
     "StudyScenario",
+    "Variant",
+    "check_variants",
     "jump_pair",
     "study_scenarios",
 ]
@@ -176,14 +180,125 @@ class StudyScenario:
     road_after: str | None = None
     jump_speed: float | None = None
     checks: tuple[str, ...] = ()
+    kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
 
-    def options(self) -> dict[str, Any]:
-        """Keyword arguments of :func:`~mrabs_ctrl.simulate.simulate` (without ``brake``)."""
-        out: dict[str, Any] = {"road": self.road, "speed": self.speed}
+    def options(self, variant: Variant | None = None) -> dict[str, Any]:
+        """Keyword arguments of :func:`~mrabs_ctrl.simulate.simulate` (without ``brake``):
+        the ``variant``'s (none: the simulator's defaults), then the road, speed and road
+        changes, then :attr:`kwargs` (which win)."""
+        out: dict[str, Any] = {} if variant is None else variant.options()
+        out.update(road=self.road, speed=self.speed)
         if self.road_after is not None:
             out["road_changes"] = [(self.jump_speed, self.road_after)]
             out["change_by"] = "speed"
+        out.update(self.kwargs)
         return out
+
+
+DESIGN_ROADS = ("default", "start")
+"""Where a variant designs its controllers: on the design's ``default_road`` (once per
+controller and brake) or on the road each stop starts on."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One configuration of the whole study: what the controllers see and know.
+
+    Attributes
+    ----------
+    name : str
+        Key of :data:`VARIANTS` and the rows' ``variant`` column.
+    sensing : str
+        ``simulate(sensing=...)``: ``"ideal"`` or ``"realistic"``.
+    slip_ref : str, float or None
+        ``simulate(slip_ref=...)``; None leaves it out (the simulator's default, the oracle
+        reference: ``slip_ref_fraction`` of the true road's peak slip).
+    design_road : str
+        ``"default"``: each controller designed once per brake on the design's
+        ``default_road``; ``"start"``: designed for the road each stop starts on.
+    purpose : str
+        What the variant is for, in words (the report's table of variants).
+    """
+
+    name: str
+    sensing: str
+    slip_ref: str | float | None
+    design_road: str
+    purpose: str = ""
+
+    def __post_init__(self) -> None:
+        if self.design_road not in DESIGN_ROADS:
+            raise InputError(
+                f"variant {self.name}: design_road = {self.design_road!r}; choose from "
+                f"{', '.join(DESIGN_ROADS)}"
+            )
+
+    def options(self) -> dict[str, Any]:
+        """The variant's :func:`~mrabs_ctrl.simulate.simulate` keyword arguments."""
+        out: dict[str, Any] = {"sensing": self.sensing}
+        if self.slip_ref is not None:
+            out["slip_ref"] = self.slip_ref
+        return out
+
+    def road_for(self, design: Design, scenario: StudyScenario) -> str:
+        """The road this variant designs ``scenario``'s controllers on."""
+        return design.default_road if self.design_road == "default" else scenario.road
+
+    def describe(self, default_road: str | None = None) -> str:
+        """The variant in words, from its fields (the report's sentences); ``default_road``:
+        the design's, named where the variant designs on it."""
+        if self.slip_ref is None:
+            ref = "the oracle slip reference (0.9 of the true road's peak slip)"
+        elif isinstance(self.slip_ref, str):
+            ref = f"the {self.slip_ref} slip reference"
+        else:
+            ref = f"a fixed slip reference {self.slip_ref}"
+        if self.design_road == "default":
+            where = f"controllers designed once per brake on {default_road or 'the default road'}"
+        else:
+            where = "controllers designed for the road each stop starts on"
+        return f"{self.sensing} sensing, {ref}, {where}"
+
+
+VARIANTS: dict[str, Variant] = {
+    # slip_ref=None: the oracle reference, until the road-adaptive reference is merged; then
+    # the realistic entry takes slip_ref="adaptive" (passed on to simulate as it is)
+    "realistic": Variant(
+        "realistic",
+        sensing="realistic",
+        slip_ref=None,
+        design_road="default",
+        purpose="the headline: what an ECU that senses wheel pulses and an accelerometer "
+        "and does not know the road achieves",
+    ),
+    "oracle": Variant(
+        "oracle",
+        sensing="ideal",
+        slip_ref=None,
+        design_road="start",
+        purpose="the ceiling and design validation: the true body speed and a controller "
+        "designed for the road",
+    ),
+}
+"""The study's variants by name; the first is the headline (the report's first column)."""
+
+
+def check_variants(variants: Sequence[str]) -> tuple[str, ...]:
+    """``variants`` as a tuple of distinct keys of :data:`VARIANTS`, in the given order.
+
+    Raises
+    ------
+    InputError
+        None given, a name repeated or not a key of :data:`VARIANTS`.
+    """
+    names = tuple(str(v) for v in variants)
+    unknown = [v for v in names if v not in VARIANTS]
+    if unknown or not names or len(set(names)) != len(names):
+        raise InputError(
+            f"variants {', '.join(names) or '(none)'}: give distinct names from "
+            f"{', '.join(VARIANTS)}" + (f" ({', '.join(unknown)} unknown)" if unknown else "")
+        )
+    return names
 
 
 def jump_pair(high: str, low: str) -> tuple[str, str]:
@@ -208,10 +323,18 @@ def _transition(name: str, first: str, second: str, check: str) -> StudyScenario
     return StudyScenario(name, first, v0, second, JUMP_SPEED, (check,))
 
 
+EXTRA_SCENARIOS: Mapping[str, tuple[StudyScenario, ...]] = {"motorcycle": (), "quarter_car": ()}
+"""Further stops of the full set per vehicle kind, appended after the regulation-style ones:
+one line each, e.g. ``StudyScenario("pitch_off_asphalt_dry", "asphalt_dry", 100 * KMH,
+kwargs={"pitch_protection": "off"})`` (``kwargs`` go to :func:`~mrabs_ctrl.simulate.simulate`
+as they are)."""
+
+
 def study_scenarios(design: Design, *, quick: bool = False) -> tuple[StudyScenario, ...]:
     """The study's stops for ``design`` (module docstring), or the ``quick`` set.
 
-    ``quick``: straight stops from 100 km/h on :data:`QUICK_ROADS`, no checks.
+    ``quick``: straight stops from 100 km/h on :data:`QUICK_ROADS`, no checks. The full set
+    ends with :data:`EXTRA_SCENARIOS` of the vehicle kind.
     """
     speeds, roads = (QUICK_SPEEDS, QUICK_ROADS) if quick else (STRAIGHT_SPEEDS, tuple(ROADS))
     out = [
@@ -237,4 +360,5 @@ def study_scenarios(design: Design, *, quick: bool = False) -> tuple[StudyScenar
         out.append(StudyScenario("r78_low_mu", r_lo, v_lo, checks=("r78_stop",)))
         out.append(_transition("r78_high_low", r_hi, r_lo, "r78_transition"))
         out.append(_transition("r78_low_high", r_lo, r_hi, "r78_transition"))
+    out.extend(EXTRA_SCENARIOS.get(design.vehicle.kind, ()))
     return tuple(out)
