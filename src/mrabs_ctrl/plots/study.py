@@ -216,20 +216,27 @@ def variants_figure(
     pairs: Sequence[Pair],
     contrasts: Sequence[VariantContrast],
 ) -> Figure:
-    """The headline variant's braking efficiency (y) against ``reference``'s (x) for every
-    straight stop, one panel per brake, a colour and marker per controller; below the
-    diagonal the headline variant is worse. Large open markers: each controller's mean over
-    the stops where both stopped.
+    """The headline variant against ``reference``, one column per brake.
+
+    Top: the headline's braking efficiency (y) against ``reference``'s (x) for every straight
+    stop, a colour and marker per controller (below the diagonal the headline is worse; large
+    open markers: each controller's mean over the stops where both stopped). Bottom: those
+    means as paired bars per controller, labelled with the cost in efficiency points.
 
     ``pairs`` and ``contrasts``: :func:`~mrabs_ctrl.study.findings.variant_pairs` and
     :func:`~mrabs_ctrl.study.findings.variant_contrast` of the study.
     """
+    head = study.headline
     means = {(x.controller, x.brake): x for x in contrasts if x.reference == reference}
-    fig = Figure(figsize=(11.0, 5.0), layout="constrained")
-    axes = fig.subplots(1, len(study.brakes), sharex=True, sharey=True, squeeze=False)[0]
+    fig = Figure(figsize=(11.0, 8.6), layout="constrained")
+    grid = fig.subplots(
+        2, len(study.brakes), squeeze=False, gridspec_kw={"height_ratios": (1.6, 1.0)}
+    )
     finite = [e for p in pairs for e in (p.efficiency, p.efficiency_reference) if np.isfinite(e)]
     lo = min([*finite, 0.9]) - 0.02
-    for ax, brake in zip(axes, study.brakes, strict=True):
+    n_c = len(study.controllers)
+    for col, brake in enumerate(study.brakes):
+        ax, bars = grid[0, col], grid[1, col]
         ax.plot([lo, 1.0], [lo, 1.0], color="0.5", lw=0.8, ls="--", label="equal")
         for k, c in enumerate(study.controllers):
             mine = [p for p in pairs if p.controller == c and p.brake == brake]
@@ -246,19 +253,30 @@ def variants_figure(
                 edgecolors=f"C{k}",
                 marker=m,
                 lw=1.5,
-                label=f"{c}: cost {mean.cost:.1f} points" if mean.n else f"{c}: n/a",
+                label=c,
             )
         ax.set_xlim(lo, 1.005)
         ax.set_ylim(lo, 1.005)
-        ax.set_aspect("equal")
         ax.set_xlabel(f"efficiency η, {reference} [-]")
-        ax.set_ylabel(f"efficiency η, {study.headline} [-]")
-        ax.set_title(f"{brake} brake", fontsize=10)
+        ax.set_ylabel(f"efficiency η, {head} [-]")
+        ax.set_title(f"{brake} brake, every straight stop", fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="x-small", loc="upper left")
-    fig.suptitle(
-        f"{study.design}: {study.headline} against {reference}, every straight stop "
-        "(open markers: the mean)",
-        fontsize=11,
-    )
+        xs = np.arange(n_c)
+        a = np.array([means[(c, brake)].mean_efficiency for c in study.controllers])
+        r = np.array([means[(c, brake)].mean_efficiency_reference for c in study.controllers])
+        bars.bar(xs - 0.2, a, width=0.4, color="C0", label=head)
+        bars.bar(xs + 0.2, r, width=0.4, color="0.6", label=reference)
+        for k, c in enumerate(study.controllers):
+            cost = means[(c, brake)].cost
+            text = "n/a" if not np.isfinite(cost) else f"{cost:+.1f}"
+            top = np.nanmax([a[k], r[k], 0.0])
+            bars.text(k, top + 0.01, text, ha="center", va="bottom", fontsize=7)
+        bars.set_xticks(xs, study.controllers, fontsize=8)
+        bars.set_ylim(max(0.0, lo - 0.05), 1.12)
+        bars.set_ylabel("mean η, straight stops [-]")
+        bars.set_title(f"{brake} brake: mean η (labels: cost in points)", fontsize=10)
+        bars.grid(True, axis="y", alpha=0.3)
+        bars.legend(fontsize="x-small", loc="upper right", ncol=2)
+    fig.suptitle(f"{study.design}: {head} against {reference}", fontsize=11)
     return fig
