@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import dataclasses
 import io
 import json
 import signal
@@ -28,10 +29,11 @@ import pytest
 
 from _browser import browser, load_page
 from _html_refs import references
-from mrabs_ctrl import load_design
+from mrabs_ctrl import load_design, make_controller, simulate
 from mrabs_ctrl.cli import compare as compare_cli
 from mrabs_ctrl.cli import main
-from mrabs_ctrl.study import BRAKES, STUDY_CONTROLLERS, study_scenarios
+from mrabs_ctrl.cli._common import to_jsonable
+from mrabs_ctrl.study import BRAKES, STUDY_CONTROLLERS, VARIANTS, study_scenarios
 from mrabs_ctrl.study.report import MARKER
 from mrabs_ctrl.study.scenarios import StudyScenario
 
@@ -41,7 +43,7 @@ CONTROLLERS = ("pid", "smc", "fuzzy", "bang_bang", "rule_based", "none")
 FIGURES = (
     [f"controllers_{v}" for v in ("slip", "torque", "distance", "speed")]
     + [f"brakes_{v}" for v in ("slip", "torque", "distance", "speed")]
-    + ["torque_current", "efficiency_heatmap"]
+    + ["torque_current", "efficiency_heatmap", "variants_oracle"]
     + [f"bode_{c}_{b}" for c in ("pid", "smc", "fuzzy") for b in ("mr", "hydraulic")]
 )
 """The figures of the quick set (no actuator sweep: tests/test_study.py renders that one)."""
@@ -78,17 +80,54 @@ def png_size(data: bytes) -> tuple[int, int]:
 
 def simulate_cell(capsys: Any, row: dict, scen: StudyScenario) -> dict:
     """`mrabs simulate motorcycle --json` of one study cell: the row's controller by name on
-    the row's brake, the scenario's road, speed and road changes."""
-    opts = scen.options()
+    the row's brake, its variant's sensing (and slip reference, when the variant sets one),
+    the scenario's road, speed, road changes and extra options (``--name-with-dashes
+    value``). `mrabs simulate` designs the controller on ``--road``, so it expresses only
+    the cells whose variant designs on the road the stop starts on."""
+    variant = VARIANTS[row["variant"]]
+    assert variant.road_for(load_design("motorcycle"), scen) == scen.road, "not expressible"
+    opts = scen.options(variant)
     args = ["--controller", row["controller"], "--brake", row["brake"]]
-    args += ["--road", opts["road"], "--speed", repr(opts["speed"])]
-    for point, road in opts.get("road_changes", ()):
+    args += ["--road", opts.pop("road"), "--speed", repr(opts.pop("speed"))]
+    for point, road in opts.pop("road_changes", ()):
         args += ["--mu-jump", f"{road}@{point!r}"]
     if "change_by" in opts:
-        args += ["--jump-by", opts["change_by"]]
+        args += ["--jump-by", opts.pop("change_by")]
+    for key, val in opts.items():
+        args += [f"--{key.replace('_', '-')}", str(val)]
     capsys.readouterr()
     assert main(["simulate", "motorcycle", "--json", *args]) == 0
     return json.loads(capsys.readouterr().out)
+
+
+def expected_cell(capsys: Any, row: dict, scen: StudyScenario) -> dict:
+    """What a study row must equal: `mrabs simulate --json` where the command can express the
+    cell (:func:`simulate_cell`), else the library call (:func:`library_cell`)."""
+    variant = VARIANTS[row["variant"]]
+    if variant.road_for(load_design("motorcycle"), scen) == scen.road:
+        return simulate_cell(capsys, row, scen)
+    return library_cell(row, scen)
+
+
+def library_cell(row: dict, scen: StudyScenario) -> dict:
+    """The library call a study row stands for, as `mrabs simulate --json` prints it:
+    ``simulate(d, make_controller(name, d, road=R_design), brake=b, **scen.options(variant))``
+    with ``d`` the packaged motorcycle with the row's brake and ``R_design`` the road the
+    row's variant designs on (the default road in ``realistic``, the first road in
+    ``oracle``)."""
+    design = load_design("motorcycle")
+    variant = VARIANTS[row["variant"]]
+    d = dataclasses.replace(design, brake=row["brake"])
+    ctrl = make_controller(row["controller"], d, road=variant.road_for(design, scen))
+    res = simulate(d, ctrl, brake=row["brake"], **scen.options(variant))
+    out = {
+        **res.metrics,
+        "controller": res.controller,
+        "road": res.scenario.roads[0].name,
+        "speed": scen.speed,
+        "brake": res.scenario.brake,
+    }
+    return json.loads(json.dumps(to_jsonable(out), allow_nan=False))
 
 
 def assert_row_agrees(row: dict, sim: dict) -> None:
@@ -100,7 +139,7 @@ def assert_row_agrees(row: dict, sim: dict) -> None:
             continue
         assert row[key] == val, key
     extra = {k for k in row if not k.startswith("check_")} - set(sim)
-    assert extra <= {"scenario", "road_after", "note", "locked_wheels"}, extra
+    assert extra <= {"variant", "scenario", "road_after", "note", "locked_wheels"}, extra
     locked = [w for w, pw in sim["per_wheel"].items() if pw["lock_time"] > 0]
     assert row["locked_wheels"].split() == locked
 
@@ -135,11 +174,23 @@ def test_a_row_for_every_cell(quick):
     assert STUDY_CONTROLLERS == CONTROLLERS and data["controllers"] == list(CONTROLLERS)
     scens = study_scenarios(load_design("motorcycle"), quick=True)
     assert [s["name"] for s in data["scenarios"]] == [s.name for s in scens]
-    cells = [(r["controller"], r["brake"], r["scenario"]) for r in data["rows"]]
-    assert cells == [(c, b, s.name) for c in CONTROLLERS for b in BRAKES for s in scens]
+    assert [v["name"] for v in data["variants"]] == list(VARIANTS) == ["realistic", "oracle"]
+    cells = [(r["variant"], r["controller"], r["brake"], r["scenario"]) for r in data["rows"]]
+    assert cells == [
+        (v, c, b, s.name) for v in VARIANTS for c in CONTROLLERS for b in BRAKES for s in scens
+    ]
     assert all(r["status"] == "stopped" for r in data["rows"])
     head = (out / "results.csv").read_text().splitlines()[0].split(",")
-    assert head[:7] == ["controller", "brake", "scenario", "road", "road_after", "speed", "status"]
+    assert head[:8] == [
+        "variant",
+        "controller",
+        "brake",
+        "scenario",
+        "road",
+        "road_after",
+        "speed",
+        "status",
+    ]
     assert "per_wheel" not in head and "check_mu_jump" in head
     assert (out / MARKER).is_file()
 
@@ -148,19 +199,24 @@ def test_a_row_for_every_cell(quick):
 @pytest.mark.parametrize(
     "cell",
     [
-        ("fuzzy", "mr", "straight_100_asphalt_wet"),
-        ("smc", "hydraulic", "straight_100_snow"),
-        ("rule_based", "hydraulic", "straight_100_asphalt_dry"),
-        ("none", "mr", "straight_100_snow"),
+        ("oracle", "fuzzy", "mr", "straight_100_asphalt_wet"),
+        ("oracle", "smc", "hydraulic", "straight_100_snow"),
+        ("oracle", "rule_based", "hydraulic", "straight_100_asphalt_dry"),
+        ("oracle", "none", "mr", "straight_100_snow"),
+        ("realistic", "fuzzy", "hydraulic", "straight_100_asphalt_dry"),  # the CLI's cell
+        ("realistic", "rule_based", "mr", "straight_100_asphalt_wet"),  # the library's
+        ("realistic", "smc", "mr", "straight_100_snow"),
     ],
 )
 def test_rows_agree_with_mrabs_simulate(quick, cell, capsys):
-    """The command's own rows (the reduced runs of tests/test_study.py add a mu-jump and an
-    R78 transition). The PID cells are left out: `mrabs simulate` would repeat a ~2 s
-    design; the PID record reaches its row the way the SMC's and the fuzzy's do."""
-    rows = {(r["controller"], r["brake"], r["scenario"]): r for r in quick[1]["rows"]}
+    """The command's own rows agree with `mrabs simulate --json [--sensing realistic]` where
+    it expresses the cell, else with the library call designed on the default road (the
+    reduced runs of tests/test_study.py add a mu-jump and an R78 transition). The PID cells
+    are left out: it would repeat a ~2 s design; the PID record reaches its row the way the
+    SMC's and the fuzzy's do."""
+    rows = {(r["variant"], r["controller"], r["brake"], r["scenario"]): r for r in quick[1]["rows"]}
     scen = {s.name: s for s in study_scenarios(load_design("motorcycle"), quick=True)}
-    assert_row_agrees(rows[cell], simulate_cell(capsys, rows[cell], scen[cell[2]]))
+    assert_row_agrees(rows[cell], expected_cell(capsys, rows[cell], scen[cell[3]]))
 
 
 @pytest.mark.slow
@@ -182,7 +238,14 @@ def test_report_html_is_self_contained(quick):
     embedded = sorted(base64.b64decode(r.split(",", 1)[1]) for r in refs if r.startswith("data:"))
     files = sorted((quick[0] / "figures" / f"{s}.png").read_bytes() for s in FIGURES)
     assert embedded == files, "the page embeds every figure file, as it is"
-    for section in ("Design summary", "Findings", "Results", "Figures"):
+    for section in (
+        "Design summary",
+        "Findings",
+        "Variants",
+        "realistic against oracle",
+        "Results",
+        "Figures",
+    ):
         assert f">{section}</h2>" in page
 
 
@@ -238,6 +301,9 @@ def test_sigint_midway_leaves_nothing(tmp_path, monkeypatch, capsys):
         (["{tmp}/bad.toml"], "design.brake"),
         (["--jobs", "0"], "--jobs"),
         (["--jobs", "two"], "--jobs"),
+        (["--variants", "realistic,psychic"], "psychic"),
+        (["--variants", "oracle,oracle"], "--variants"),
+        (["--variants", ","], "--variants"),
         (["--out", "{tmp}/file.txt/rep"], "does not exist"),
         (["--out", "{tmp}/mine"], "not an mrabs report"),
     ],

@@ -2,10 +2,12 @@
 
 One reduced run serves the module (:func:`small`: a designed controller, SMC, a fixed-rule
 one, bang_bang, and no ABS on both brakes over a straight stop with the adhesion check, a
-straight stop of the quick set, an R13-H mu-jump and an R78 transition: 24 stops, 4 cheap
-designs, the actuator sweep). Its rows are checked cell by cell against
-``mrabs simulate --json``; the whole command on the default controllers, its figures and
-the browser test are in tests/test_cli_compare.py.
+straight stop of the quick set, an R13-H mu-jump and an R78 transition, in both variants: 48
+stops, 4 cheap designs (the realistic variant's, on the default road, are among the
+oracle's), the actuator sweep). Its rows are checked cell by cell against
+``mrabs simulate --json`` where the command expresses the cell, else against the library call
+with the controller designed on the default road; the whole command on the default
+controllers, its figures and the browser test are in tests/test_cli_compare.py.
 """
 
 from __future__ import annotations
@@ -24,12 +26,25 @@ from mrabs_ctrl.study import (
     BRAKES,
     CHECKS,
     STUDY_CONTROLLERS,
+    VARIANTS,
+    StudyScenario,
+    Variant,
+    check_variants,
     run_study,
     study_scenarios,
     study_size,
 )
 from mrabs_ctrl.study import report as report_module
-from mrabs_ctrl.study.findings import best_per_scenario, failed_checks, findings
+from mrabs_ctrl.study.findings import (
+    POINTS,
+    best_per_scenario,
+    failed_checks,
+    findings,
+    summary_table,
+    summary_text,
+    variant_contrast,
+    variant_pairs,
+)
 from mrabs_ctrl.study.report import (
     MARKER,
     check_report_target,
@@ -47,7 +62,13 @@ from mrabs_ctrl.study.scenarios import (
     jump_pair,
 )
 from mrabs_ctrl.tyre import ROADS, get_road
-from test_cli_compare import PNG_SIGNATURE, assert_row_agrees, png_size, simulate_cell
+from test_cli_compare import (
+    PNG_SIGNATURE,
+    assert_row_agrees,
+    library_cell,
+    png_size,
+    simulate_cell,
+)
 
 FEW = ("straight_50_snow", "straight_100_asphalt_dry", "r13h_high_low", "r78_high_low")
 """Scenarios of the reduced run: an adhesion-checked straight stop, a straight stop of the
@@ -59,7 +80,8 @@ no-ABS reference."""
 
 @pytest.fixture(scope="module")
 def small(motorcycle):
-    """:data:`FEW_CONTROLLERS` on both brakes over :data:`FEW`, two jobs (24 stops)."""
+    """:data:`FEW_CONTROLLERS` on both brakes over :data:`FEW` in both variants, two jobs
+    (48 stops)."""
     return run_study(motorcycle, controllers=FEW_CONTROLLERS, only=FEW, jobs=2)
 
 
@@ -78,8 +100,10 @@ def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
     # the default run: every controller on both brakes over the whole set, one row each
     assert STUDY_CONTROLLERS == ("pid", "smc", "fuzzy", "bang_bang", "rule_based", "none")
     assert BRAKES == ("mr", "hydraulic")
-    assert study_size(motorcycle) == 6 * 2 * len(mc)
-    assert study_size(quarter_car) == 6 * 2 * len(qc)
+    assert tuple(VARIANTS) == ("realistic", "oracle")  # the headline first
+    assert study_size(motorcycle) == 2 * 6 * 2 * len(mc)
+    assert study_size(quarter_car) == 2 * 6 * 2 * len(qc)
+    assert study_size(motorcycle, variants=("oracle",)) == 6 * 2 * len(mc)
     quick = study_scenarios(motorcycle, quick=True)
     assert [s.name for s in quick] == [
         "straight_100_asphalt_dry",
@@ -87,7 +111,30 @@ def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
         "straight_100_snow",
     ]
     assert all(not s.checks for s in quick)
-    assert study_size(motorcycle, quick=True) == 6 * 2 * 3
+    assert study_size(motorcycle, quick=True) == 2 * 6 * 2 * 3
+
+
+def test_the_variants_are_what_the_ecu_knows(motorcycle):
+    """realistic: realistic sensing, designed once on the default road whatever road the stop
+    starts on; oracle: ideal sensing, designed for the stop's first road. A variant's slip
+    reference goes to the simulator only when it sets one; a scenario's own options win."""
+    real, oracle = VARIANTS["realistic"], VARIANTS["oracle"]
+    snow = {s.name: s for s in study_scenarios(motorcycle)}["straight_50_snow"]
+    assert real.road_for(motorcycle, snow) == motorcycle.default_road != "snow"
+    assert oracle.road_for(motorcycle, snow) == "snow"
+    ref = {} if real.slip_ref is None else {"slip_ref": real.slip_ref}
+    assert real.options() == {"sensing": "realistic", **ref}
+    assert oracle.options() == {"sensing": "ideal"}
+    fixed = Variant("fixed", sensing="ideal", slip_ref=0.08, design_road="start")
+    assert fixed.options() == {"sensing": "ideal", "slip_ref": 0.08}
+    s = StudyScenario("x", "snow", 20.0, kwargs={"sensing": "ideal", "demand": 0.5})
+    assert s.options(real) == {"sensing": "ideal", "road": "snow", "speed": 20.0, "demand": 0.5}
+    assert check_variants(["oracle", "realistic"]) == ("oracle", "realistic")
+    for bad in ([], ["oracle", "oracle"], ["psychic"]):
+        with pytest.raises(InputError, match="variants"):
+            check_variants(bad)
+    with pytest.raises(InputError, match="design_road"):
+        Variant("x", sensing="ideal", slip_ref=None, design_road="guess")
 
 
 def test_mu_jumps_meet_the_regulations_friction_ratios(motorcycle):
@@ -120,27 +167,35 @@ def test_checks_pass_on_their_rules(motorcycle, quarter_car):
 
 
 def test_a_row_for_every_cell_in_order(small):
-    """Controller-major, then brake, then scenario (the set's order); the same keys."""
-    cells = [(r["controller"], r["brake"], r["scenario"]) for r in small.rows]
-    assert cells == [(c, b, s) for c in FEW_CONTROLLERS for b in BRAKES for s in FEW]
+    """Variant-major, then controller, brake, scenario (the set's order); the same keys."""
+    cells = [(r["variant"], r["controller"], r["brake"], r["scenario"]) for r in small.rows]
+    assert cells == [
+        (v, c, b, s) for v in VARIANTS for c in FEW_CONTROLLERS for b in BRAKES for s in FEW
+    ]
+    assert len(small.rows) == len(VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES) * len(FEW)
     assert len({tuple(r) for r in small.rows}) == 1
 
 
 @pytest.mark.parametrize(
     "cell",
     [
-        ("smc", "mr", "straight_50_snow"),  # designed, MR, straight (adhesion check)
-        ("smc", "hydraulic", "r13h_high_low"),  # designed, hydraulic, mu-jump
-        ("bang_bang", "mr", "r78_high_low"),  # fixed-rule, MR, R78 transition
-        ("bang_bang", "hydraulic", "straight_100_asphalt_dry"),
-        ("none", "hydraulic", "r78_high_low"),  # no ABS: wheels lock
+        ("oracle", "smc", "mr", "straight_50_snow"),  # designed, MR, straight (adhesion)
+        ("oracle", "smc", "hydraulic", "r13h_high_low"),  # designed, hydraulic, mu-jump
+        ("oracle", "bang_bang", "mr", "r78_high_low"),  # fixed-rule, MR, R78 transition
+        ("oracle", "bang_bang", "hydraulic", "straight_100_asphalt_dry"),
+        ("oracle", "none", "hydraulic", "r78_high_low"),  # no ABS: wheels lock
+        # realistic cells that start on the default road: the command designs on --road
+        ("realistic", "smc", "hydraulic", "r13h_high_low"),
+        ("realistic", "bang_bang", "mr", "r78_high_low"),
     ],
 )
 def test_rows_agree_with_mrabs_simulate(small, motorcycle, cell, capsys):
-    """A row is `mrabs simulate --json` of that cell: the same numbers, the locked wheels of
-    its per-wheel metrics, and its check column is the check's rule on those metrics."""
-    row = results_dict(small)["rows"][small.rows.index(small.row(*cell))]
-    scen = {s.name: s for s in small.scenarios}[cell[2]]
+    """A row is `mrabs simulate --json [--sensing realistic]` of that cell: the same numbers,
+    the locked wheels of its per-wheel metrics, and its check column is the check's rule on
+    those metrics."""
+    v, *rest = cell
+    row = results_dict(small)["rows"][small.rows.index(small.row(*rest, variant=v))]
+    scen = {s.name: s for s in small.scenarios}[cell[3]]
     sim = simulate_cell(capsys, row, scen)
     assert_row_agrees(row, sim)
     for c in CHECKS:
@@ -148,14 +203,137 @@ def test_rows_agree_with_mrabs_simulate(small, motorcycle, cell, capsys):
         assert row[f"check_{c}"] is want, c
 
 
+@pytest.mark.parametrize(
+    "cell",
+    [
+        ("smc", "mr", "straight_50_snow"),  # designed on asphalt_dry, stops on snow
+        ("bang_bang", "hydraulic", "straight_50_snow"),
+        ("none", "mr", "straight_50_snow"),
+    ],
+)
+def test_realistic_rows_are_the_library_call_designed_on_the_default_road(small, motorcycle, cell):
+    """A realistic row whose stop starts off the default road (`mrabs simulate` would design
+    on --road) is ``simulate(d, make_controller(name, d, road=design.default_road),
+    sensing="realistic", ...)``, and its check column is the rule on those metrics."""
+    row = results_dict(small)["rows"][small.rows.index(small.row(*cell, variant="realistic"))]
+    scen = {s.name: s for s in small.scenarios}[cell[2]]
+    assert scen.road != motorcycle.default_road
+    sim = library_cell(row, scen)
+    assert_row_agrees(row, sim)
+    assert row["speed_estimate_rms"] > 0.0  # the controller saw an estimate, not the truth
+    for c in CHECKS:
+        want = CHECKS[c].passes(sim, motorcycle) if c in scen.checks else None
+        assert row[f"check_{c}"] is want, c
+
+
+def test_the_variants_differ_only_in_what_the_controller_sees(small):
+    """Without ABS nothing reads the sensors or the design: the motion of every ``none`` stop
+    is the same in both variants (``lock_time`` is not compared: it counts while the ABS is
+    engaged, which the ECU decides from its speed estimate). The oracle sees the true speed
+    (zero estimate error), the realistic variant does not."""
+    for b in BRAKES:
+        for s in FEW:
+            real, orc = small.row("none", b, s, "realistic"), small.row("none", b, s, "oracle")
+            for key in ("stopping_distance", "stopping_time", "efficiency", "peak_slip"):
+                assert real[key] == orc[key], (b, s, key)
+    for r in small.rows:
+        if r["variant"] == "oracle":
+            assert r["speed_estimate_rms"] == 0.0
+        else:
+            assert r["speed_estimate_rms"] > 0.0
+
+
+def test_side_by_side_is_computed_from_the_rows(small):
+    """The cost of the headline against the oracle is the mean over the straight stops of
+    the efficiency difference, in points; its sentence, its table line and the figure's
+    pairs come from the same rows."""
+    straight = [s for s in FEW if s.startswith("straight_")]
+    pairs = variant_pairs(small, "oracle")
+    assert len(pairs) == len(FEW_CONTROLLERS) * len(BRAKES) * len(straight)
+    contrasts = {(x.controller, x.brake): x for x in variant_contrast(small)}
+    assert len(contrasts) == len(FEW_CONTROLLERS) * len(BRAKES)
+    for (c, b), x in contrasts.items():
+        eff = [
+            (
+                small.row(c, b, s, "realistic")["efficiency"],
+                small.row(c, b, s, "oracle")["efficiency"],
+            )
+            for s in straight
+        ]
+        assert x.n == len(straight)
+        assert x.cost == pytest.approx(POINTS * sum(o - r for r, o in eff) / len(eff))
+        assert x.mean_efficiency == pytest.approx(sum(r for r, _ in eff) / len(eff))
+        for v, passed, run in (
+            ("realistic", x.checks_passed, x.checks_run),
+            ("oracle", x.checks_passed_reference, x.checks_run_reference),
+        ):
+            marks = [
+                r[f"check_{k}"]
+                for r in small.rows
+                if (r["variant"], r["controller"], r["brake"]) == (v, c, b)
+                for k in CHECKS
+                if r[f"check_{k}"] is not None
+            ]
+            assert (passed, run) == (sum(marks), len(marks))
+    sentences = findings(small)["realistic against oracle"]
+    x = contrasts[("smc", "mr")]
+    verb = "costs" if x.cost >= 0 else "gains"
+    assert any(
+        t.startswith(f"smc on the MR brake: the realistic variant {verb} {abs(x.cost):.1f} points")
+        for t in sentences
+    )
+    table = summary_text(small).splitlines()
+    line = next(t for t in table if t.startswith("smc         mr "))
+    assert line.split()[-1] == f"{x.cost:.1f}"
+    assert {(r.variant, r.controller, r.brake) for r in summary_table(small)} == {
+        (v, c, b) for v in VARIANTS for c in FEW_CONTROLLERS for b in BRAKES
+    }
+
+
 def test_rows_do_not_depend_on_the_jobs(small, motorcycle):
     """One job (designs on the calling thread, stops in turn) gives the numbers of two (designs
-    in worker processes, stops on threads), and the quick set's cell equals the full set's."""
+    in worker processes, stops on threads), in both variants, and the quick set's cell equals
+    the full set's."""
     one = run_study(motorcycle, controllers=FEW_CONTROLLERS, quick=True, only=(FEW[1],), jobs=1)
-    assert len(one.rows) == len(FEW_CONTROLLERS) * len(BRAKES)
+    assert len(one.rows) == len(VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES)
     for r in one.rows:
-        other = small.row(r["controller"], r["brake"], r["scenario"])
+        other = small.row(r["controller"], r["brake"], r["scenario"], r["variant"])
         assert json.dumps(r, sort_keys=True) == json.dumps(other, sort_keys=True)
+
+
+def test_scenario_and_variant_options_reach_the_simulator(motorcycle, monkeypatch):
+    """A scenario's own ``kwargs`` (here half the driver's demand) and a variant's slip
+    reference (here a fixed 0.05, in a variant added to the table) are passed to ``simulate``
+    as they are: each row is the library call with them, and the stops differ from those
+    without them."""
+    fixed = Variant("fixed", sensing="ideal", slip_ref=0.05, design_road="start")
+    monkeypatch.setitem(VARIANTS, "fixed", fixed)
+    half = StudyScenario("half_demand", "asphalt_dry", 40 / 3.6, kwargs={"demand": 0.5})
+    plain = StudyScenario("full_demand", "asphalt_dry", 40 / 3.6)
+    st = run_study(  # quick: no actuator sweep
+        motorcycle,
+        quick=True,
+        controllers=("bang_bang",),
+        variants=("fixed",),
+        scenarios=(half, plain),
+    )
+    data = results_dict(st)
+    assert [s["kwargs"] for s in data["scenarios"]] == [{"demand": 0.5}, {}]
+    assert data["variants"][0]["slip_ref"] == 0.05
+    for row in data["rows"]:
+        if row["brake"] == "mr":
+            assert_row_agrees(
+                row, library_cell(row, half if row["scenario"] == half.name else plain)
+            )
+    for b in BRAKES:
+        assert (
+            st.row("bang_bang", b, half.name)["stopping_distance"]
+            > (st.row("bang_bang", b, plain.name)["stopping_distance"])
+        )
+    oracle_ref = library_cell(dict(data["rows"][1], variant="oracle"), plain)
+    assert oracle_ref["slip_rms"] != pytest.approx(
+        st.row("bang_bang", "mr", plain.name)["slip_rms"]
+    )
 
 
 def test_check_columns_follow_the_metrics(small):
@@ -172,11 +350,13 @@ def test_check_columns_follow_the_metrics(small):
         assert (r["lock_time"] > 0) is bool(r["locked_wheels"])
     # without ABS the driver's full demand locks a wheel once the road turns to low friction
     for b in BRAKES:
-        assert small.row("none", b, "r78_high_low")["check_r78_transition"] is False
-    fails = {(f.controller, f.brake, f.scenario, f.check) for f in failed_checks(small)}
-    assert ("none", "mr", "r78_high_low", "r78_transition") in fails
+        for v in VARIANTS:
+            assert small.row("none", b, "r78_high_low", v)["check_r78_transition"] is False
+    fails = {(f.variant, f.controller, f.brake, f.scenario, f.check) for f in failed_checks(small)}
+    for v in VARIANTS:
+        assert (v, "none", "mr", "r78_high_low", "r78_transition") in fails
     assert fails == {
-        (r["controller"], r["brake"], r["scenario"], c)
+        (r["variant"], r["controller"], r["brake"], r["scenario"], c)
         for r in small.rows
         for c in CHECKS
         if r[f"check_{c}"] is False
@@ -184,28 +364,36 @@ def test_check_columns_follow_the_metrics(small):
 
 
 def test_best_controller_is_the_highest_efficiency(small):
-    for b in best_per_scenario(small):
-        effs = [
-            r["efficiency"]
-            for r in small.rows
-            if r["scenario"] == b.scenario and r["brake"] == b.brake and r["status"] == "stopped"
-        ]
-        assert b.efficiency == max(effs)
+    for v in VARIANTS:
+        for b in best_per_scenario(small, v):
+            effs = [
+                r["efficiency"]
+                for r in small.rows
+                if r["scenario"] == b.scenario
+                and r["brake"] == b.brake
+                and r["status"] == "stopped"
+                and r["variant"] == v
+            ]
+            assert b.efficiency == max(effs)
     text = findings(small)
     assert len(text["best controller per scenario"]) == 2 + 2 * len(FEW)  # + a tally per brake
     fails = failed_checks(small)
     listed = text["failed checks"]
-    if fails:
-        assert len(listed) == 1 + len(fails)
-        for f in fails:
-            assert any(f"{f.scenario}: check {f.check} failed" in t for t in listed)
-    else:
-        assert len(listed) == 1 and listed[0].startswith("All ")
+    assert len(listed) == 1 + len(fails)
+    for f in fails:
+        assert any(
+            t.startswith(
+                f"{f.variant}: {f.controller}, {f.brake} brake, {f.scenario}: check "
+                f"{f.check} failed"
+            )
+            for t in listed
+        )
 
 
 def test_report_is_complete_and_self_contained(small, tmp_path):
     """The figures of a study without the figure stop (the torque-current curve, the
-    efficiency map, the actuator sweep of the full set) render as PNGs, one per caption;
+    efficiency map, realistic against oracle, the actuator sweep of the full set) render as
+    PNGs, one per caption;
     the folder holds them, the results and a page embedding all of them."""
     pngs = render_figures(small)  # in forked workers where the platform forks, as the command does
     assert (
@@ -214,6 +402,7 @@ def test_report_is_complete_and_self_contained(small, tmp_path):
         == {
             "torque_current",
             "efficiency_heatmap",
+            "variants_oracle",
             "actuator_sweep",
         }
     )
@@ -288,6 +477,8 @@ def test_bad_arguments_raise_the_packages_errors(motorcycle):
         run_study(motorcycle, controllers=("pid", "nope"))
     with pytest.raises(InputError, match="scenario"):
         run_study(motorcycle, only=("straight_77_mud",))
+    with pytest.raises(InputError, match="variants"):
+        run_study(motorcycle, variants=("realistic", "psychic"))
 
 
 def test_torque_views_match_the_brake_models(small, motorcycle):

@@ -380,7 +380,8 @@ def run_study(
     design : Design
         Vehicle with both brake models per wheel.
     quick : bool
-        The quick set of :func:`~.scenarios.study_scenarios` (and no actuator sweep).
+        The quick set of :func:`~.scenarios.study_scenarios` (unless ``scenarios`` is given)
+        and no actuator sweep.
     controllers : sequence of str
         Registry names (default :data:`STUDY_CONTROLLERS`).
     variants : sequence of str
