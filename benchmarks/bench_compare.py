@@ -2,8 +2,11 @@
 
 Prints, measured in this run (motorcycle, the packaged design):
 
-- ``default_s`` / ``quick_s``: wall time of ``mrabs compare [--quick] --out DIR`` in a
-  fresh process with a warm JIT cache (import, designs, stops, figures, report) [s];
+- ``default_s`` / ``quick_s``: wall time of ``mrabs compare [--quick] --out DIR`` (both
+  variants, realistic and oracle) in a fresh process with a warm JIT cache (import, designs,
+  stops, figures, report) [s];
+- ``default_oracle_s``: the same with ``--variants oracle`` (the study without the realistic
+  variant, as it was before the variants) [s]; ``ratio_variants`` = ``default_s`` / that;
 - ``default_cold_s`` / ``quick_cold_s``: the same with an empty JIT cache
   (``NUMBA_CACHE_DIR``: every kernel compiled) [s] (``--no-cold`` skips them);
 - ``phases``: in-process wall times of one default run: ``import`` [s], ``designs`` (the
@@ -13,11 +16,15 @@ Prints, measured in this run (motorcycle, the packaged design):
 - ``simulate_cli_loop_s``: the same stops as a loop of ``mrabs simulate --json``
   subprocesses (one per stop, each designing its controller as the command does),
   **measured on 6 stops** (every controller on the figure stop, MR brake) **and
-  extrapolated** to the default set's 396 stops; ``ratio_cli_loop`` = that / ``default_s``;
+  extrapolated** to the default set's 792 stops (396 per variant); ``ratio_cli_loop`` =
+  that / ``default_s``;
 - ``simulate_loop_s``: the same stops as a loop of single ``simulate()`` calls on one core
   in one process, each after ``make_controller`` for its cell (no design shared), **measured
-  on the quick set (36 stops) and extrapolated** by the ratio of stop counts;
+  on the quick set (72 stops, both variants) and extrapolated** by the ratio of stop counts;
   ``ratio_simulate_loop`` = that / ``default_s``.
+
+``load_average_1min`` is the machine's load at the start and the end: on a shared machine
+the times scale with it (compare ratios measured in one run, not times across runs).
 
 Run from the repository root: ``python benchmarks/bench_compare.py [--json] [--no-cold]``.
 """
@@ -51,7 +58,7 @@ def _env(cache: str | None) -> dict[str, str]:
     return env
 
 
-def _compare(quick: bool, cache: str | None = None) -> float:
+def _compare(quick: bool, cache: str | None = None, variants: str | None = None) -> float:
     """Wall time of one ``mrabs compare`` in a fresh interpreter [s]."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [
@@ -63,6 +70,7 @@ def _compare(quick: bool, cache: str | None = None) -> float:
             "--out",
             str(Path(tmp) / "rep"),
         ] + (["--quick"] if quick else [])
+        cmd += [] if variants is None else ["--variants", variants]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, env=_env(cache), capture_output=True)
         return time.perf_counter() - t0
@@ -78,7 +86,7 @@ def _import_time() -> float:
 
 def _phases() -> dict[str, float]:
     from mrabs_ctrl import load_design
-    from mrabs_ctrl.study import run_study
+    from mrabs_ctrl.study import VARIANTS, run_study
     from mrabs_ctrl.study.report import render_figures, write_report
 
     t_import = _import_time()
@@ -90,7 +98,9 @@ def _phases() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         write_report(study, Path(tmp) / "rep", figures=figs)
     t3 = time.perf_counter()
-    n_roads = len({s.road for s in study.scenarios})
+    n_roads = len(
+        {VARIANTS[v].road_for(design, s) for v in study.variants for s in study.scenarios}
+    )
     out = {
         "import": t_import,
         **study.timings,
@@ -146,18 +156,20 @@ def _cli_loop(n_total: int) -> float:
 def _simulate_loop(n_total: int) -> float:
     """The quick set as single ``simulate()`` calls on one core, scaled to ``n_total``."""
     from mrabs_ctrl import load_design, make_controller, simulate
-    from mrabs_ctrl.study import STUDY_CONTROLLERS, study_scenarios
+    from mrabs_ctrl.study import STUDY_CONTROLLERS, VARIANTS, study_scenarios
 
     design = load_design(DESIGN)
     scens = study_scenarios(design, quick=True)
     t0 = time.perf_counter()
     n = 0
-    for c in STUDY_CONTROLLERS:
-        for b in ("mr", "hydraulic"):
-            d = dataclasses.replace(design, brake=b)
-            for s in scens:
-                simulate(d, make_controller(c, d, road=s.road), brake=b, **s.options())
-                n += 1
+    for v in VARIANTS.values():
+        for c in STUDY_CONTROLLERS:
+            for b in ("mr", "hydraulic"):
+                d = dataclasses.replace(design, brake=b)
+                for s in scens:
+                    ctrl = make_controller(c, d, road=v.road_for(design, s))
+                    simulate(d, ctrl, brake=b, **s.options(v))
+                    n += 1
     return (time.perf_counter() - t0) * n_total / n
 
 
@@ -176,7 +188,9 @@ def main() -> None:
     out: dict[str, object] = {
         "quick_s": _compare(True),
         "default_s": _compare(False),
+        "default_oracle_s": _compare(False, variants="oracle"),
     }
+    out["ratio_variants"] = out["default_s"] / out["default_oracle_s"]
     if not args.no_cold:
         with tempfile.TemporaryDirectory() as cache:
             out["quick_cold_s"] = _compare(True, cache)
