@@ -269,7 +269,7 @@ def variants_figure(
         bars.bar(xs + 0.2, r, width=0.4, color="0.6", label=reference)
         for k, c in enumerate(study.controllers):
             cost = means[(c, brake)].cost
-            text = "n/a" if not np.isfinite(cost) else f"{cost:+.1f}"
+            text = "n/a" if not np.isfinite(cost) else f"{cost:.1f}"
             top = np.nanmax([a[k], r[k], 0.0])
             bars.text(k, top + 0.01, text, ha="center", va="bottom", fontsize=7)
         bars.set_xticks(xs, study.controllers, fontsize=8)

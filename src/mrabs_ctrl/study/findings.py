@@ -425,6 +425,10 @@ def _contrast_sentence(x: VariantContrast) -> str:
     )
 
 
+def _cost_words(cost: float) -> str:
+    return f"a {'cost' if cost >= 0 else 'gain'} of {abs(cost):.1f} points"
+
+
 def _variant_findings(study: Study) -> list[str]:
     """The headline against each other variant: what each is, the range per brake over the
     controllers, then one sentence per controller and brake."""
@@ -445,9 +449,10 @@ def _variant_findings(study: Study) -> list[str]:
                 continue
             lo, hi = min(xs, key=lambda x: x.cost), max(xs, key=lambda x: x.cost)
             out.append(
-                f"{_brake_name(b)} brake, every ABS controller: {study.headline} against {ref} "
-                f"costs from {lo.cost:.1f} points ({lo.controller}) to {hi.cost:.1f} points "
-                f"({hi.controller}) of mean efficiency over the straight stops."
+                f"{_brake_name(b)} brake, every ABS controller: against {ref}, the "
+                f"{study.headline} variant's mean efficiency over the straight stops ranges "
+                f"from {_cost_words(lo.cost)} ({lo.controller}) to {_cost_words(hi.cost)} "
+                f"({hi.controller})."
             )
         out += [_contrast_sentence(x) for x in contrasts if x.reference == ref]
     return out

@@ -27,6 +27,7 @@ depend on the number of jobs.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -194,19 +195,18 @@ class Study:
         """The row of one cell (``variant``: default the headline); ``KeyError`` names the
         choices."""
         v = self.headline if variant is None else variant
-        for r in self.rows:
-            if (r["variant"], r["controller"], r["brake"], r["scenario"]) == (
-                v,
-                controller,
-                brake,
-                scenario,
-            ):
-                return r
+        found = self._index.get((v, controller, brake, scenario))
+        if found is not None:
+            return found
         raise KeyError(
             f"no row ({v}, {controller}, {brake}, {scenario}): variants "
             f"{', '.join(self.variants)}; controllers {', '.join(self.controllers)}; "
             f"scenarios {', '.join(s.name for s in self.scenarios)}"
         )
+
+    @functools.cached_property
+    def _index(self) -> dict[tuple[str, str, str, str], dict[str, Any]]:
+        return {(r["variant"], r["controller"], r["brake"], r["scenario"]): r for r in self.rows}
 
     def trace(self, controller: str, brake: str, variant: str | None = None) -> SimResult | None:
         """The figure stop of one controller on one brake (``variant``: default the headline),
