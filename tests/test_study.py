@@ -184,8 +184,9 @@ def test_a_row_for_every_cell_in_order(small):
         ("oracle", "bang_bang", "mr", "r78_high_low"),  # fixed-rule, MR, R78 transition
         ("oracle", "bang_bang", "hydraulic", "straight_100_asphalt_dry"),
         ("oracle", "none", "hydraulic", "r78_high_low"),  # no ABS: wheels lock
-        # realistic cells that start on the default road: the command designs on --road
-        ("realistic", "smc", "hydraulic", "r13h_high_low"),
+        # realistic cells that start on the default road (the command designs on --road;
+        # the realistic SMC rows are checked against the library call below)
+        ("realistic", "bang_bang", "hydraulic", "r13h_high_low"),
         ("realistic", "bang_bang", "mr", "r78_high_low"),
     ],
 )
@@ -207,17 +208,18 @@ def test_rows_agree_with_mrabs_simulate(small, motorcycle, cell, capsys):
     "cell",
     [
         ("smc", "mr", "straight_50_snow"),  # designed on asphalt_dry, stops on snow
+        ("smc", "hydraulic", "r13h_high_low"),  # designed and starting on asphalt_dry
         ("bang_bang", "hydraulic", "straight_50_snow"),
         ("none", "mr", "straight_50_snow"),
     ],
 )
 def test_realistic_rows_are_the_library_call_designed_on_the_default_road(small, motorcycle, cell):
-    """A realistic row whose stop starts off the default road (`mrabs simulate` would design
-    on --road) is ``simulate(d, make_controller(name, d, road=design.default_road),
-    sensing="realistic", ...)``, and its check column is the rule on those metrics."""
+    """A realistic row is ``simulate(d, make_controller(name, d, road=design.default_road),
+    sensing="realistic", ...)`` (for a stop that starts off the default road `mrabs simulate`
+    cannot express it: it designs on --road), and its check column is the rule on those
+    metrics."""
     row = results_dict(small)["rows"][small.rows.index(small.row(*cell, variant="realistic"))]
     scen = {s.name: s for s in small.scenarios}[cell[2]]
-    assert scen.road != motorcycle.default_road
     sim = library_cell(row, scen)
     assert_row_agrees(row, sim)
     assert row["speed_estimate_rms"] > 0.0  # the controller saw an estimate, not the truth
