@@ -387,8 +387,8 @@ def summary_text(study: Study) -> str:
         lines.append(f"{v}: {study.variant(v).describe(study.default_road)}")
     if others:
         lines.append(
-            f"cost: mean efficiency points {head} loses against the variant over the straight "
-            "stops where both stopped"
+            f"cost: efficiency points {head} loses against {' / '.join(others)}, the mean over "
+            "the straight stops where both stopped (negative: it gains)"
         )
     return "\n".join(lines)
 

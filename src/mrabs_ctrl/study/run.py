@@ -158,6 +158,9 @@ class Study:
     torque : tuple of TorqueView
     sweep : ActuatorSweep or None
         None under ``quick`` (or when the design rejects every swept value).
+    variant_defs : mapping of str to Variant
+        The definitions the variants ran with (default: looked up in
+        :data:`~.scenarios.VARIANTS`).
     timings : mapping
         Wall times from the start [s]: ``designs`` (the last design record in hand),
         ``stops`` (the last stop done), ``sweep`` (its duration). Not part of the results.
@@ -178,6 +181,7 @@ class Study:
     loops: tuple[LoopView, ...] = field(repr=False)
     torque: tuple[TorqueView, ...] = field(repr=False)
     sweep: ActuatorSweep | None = field(repr=False)
+    variant_defs: Mapping[str, Variant] = field(default_factory=dict, repr=False)
     timings: Mapping[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -186,8 +190,8 @@ class Study:
         return self.variants[0]
 
     def variant(self, name: str) -> Variant:
-        """The definition of one of the study's variants."""
-        return VARIANTS[name]
+        """The definition of one of the study's variants (as it ran)."""
+        return self.variant_defs[name] if name in self.variant_defs else VARIANTS[name]
 
     def row(
         self, controller: str, brake: str, scenario: str, variant: str | None = None
@@ -519,6 +523,7 @@ def run_study(
         ),
         torque=_torque_views(design),
         sweep=sweep,
+        variant_defs={v.name: v for v in vdefs},
         timings={"designs": t_designs, "stops": t_stops, "sweep": t_sweep},
     )
 

@@ -172,6 +172,9 @@ class StudyScenario:
         Body speed at which the road changes [m/s].
     checks : tuple of str
         Keys of :data:`CHECKS`.
+    kwargs : mapping of str to any
+        Further :func:`~mrabs_ctrl.simulate.simulate` keyword arguments of this stop, passed
+        as they are (they win over the variant's, e.g. ``{"pitch_protection": "off"}``).
     """
 
     name: str
