@@ -35,6 +35,7 @@ from mrabs_ctrl.study import (
     study_size,
 )
 from mrabs_ctrl.study import report as report_module
+from mrabs_ctrl.study import run as run_module
 from mrabs_ctrl.study.findings import (
     POINTS,
     best_per_scenario,
@@ -81,8 +82,11 @@ no-ABS reference."""
 @pytest.fixture(scope="module")
 def small(motorcycle):
     """:data:`FEW_CONTROLLERS` on both brakes over :data:`FEW` in both variants, two jobs
-    (48 stops)."""
-    return run_study(motorcycle, controllers=FEW_CONTROLLERS, only=FEW, jobs=2)
+    (48 stops); the actuator sweep on two of its supply voltages (its figure is rendered
+    here; the sweep itself is tested in tests/test_actuator_sweep.py)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(run_module, "SWEEP_VALUES", run_module.SWEEP_VALUES[1::2])
+        return run_study(motorcycle, controllers=FEW_CONTROLLERS, only=FEW, jobs=2)
 
 
 def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
@@ -332,6 +336,14 @@ def test_scenario_and_variant_options_reach_the_simulator(motorcycle, monkeypatc
             st.row("bang_bang", b, half.name)["stopping_distance"]
             > (st.row("bang_bang", b, plain.name)["stopping_distance"])
         )
+    # one variant: no side-by-side (no cost column, no comparison section, no figure)
+    assert "cost" not in summary_text(st).splitlines()[2]
+    assert set(findings(st)) == {
+        "best controller per scenario",
+        "MR against hydraulic",
+        "failed checks",
+    }
+    assert not any(k.startswith("variants_") for k in figure_captions(st))
     oracle_ref = library_cell(dict(data["rows"][1], variant="oracle"), plain)
     assert oracle_ref["slip_rms"] != pytest.approx(
         st.row("bang_bang", "mr", plain.name)["slip_rms"]
