@@ -6,9 +6,10 @@ findings and the terminal's table come from here (nothing is written by hand).
   (default: the headline);
 - :func:`brake_contrast`: per controller, MR against hydraulic over the scenarios where both
   stopped, in one variant;
-- :func:`variant_contrast`: per controller and brake, the headline variant against each other
-  variant (``realistic`` against ``oracle``): the efficiency it costs over the straight stops
-  and the checks passed in each; :func:`variant_pairs`: the same per straight stop;
+- :func:`variant_contrast` and :func:`variant_pairs` (:mod:`.side_by_side`, re-exported):
+  per controller and brake, the headline variant against each other variant (``realistic``
+  against ``oracle``): the efficiency it costs over the straight stops and the checks passed
+  in each, and the same per straight stop;
 - :func:`failed_checks`: every regulation-style check that failed, with the reason, in every
   variant;
 - :func:`summary_table`: per variant, controller and brake, the mean and worst efficiency over
@@ -23,8 +24,19 @@ from typing import Any
 
 from .run import Study
 from .scenarios import CHECKS
+from .side_by_side import (
+    POINTS,
+    Pair,
+    VariantContrast,
+    rows_of,
+    stopped,
+    straight_stops,
+    variant_contrast,
+    variant_pairs,
+)
 
 __all__ = [
+    "POINTS",
     "Best",
     "Contrast",
     "Failure",
@@ -40,28 +52,6 @@ __all__ = [
     "variant_contrast",
     "variant_pairs",
 ]
-
-POINTS = 100.0
-"""Efficiency points per unit of efficiency (a cost of 0.026 is 2.6 points)."""
-
-
-def _ok(r: dict[str, Any]) -> bool:
-    return r["status"] == "stopped" and math.isfinite(r["efficiency"])
-
-
-def _in(study: Study, variant: str | None) -> list[dict[str, Any]]:
-    """The rows of one variant (None: the headline)."""
-    v = study.headline if variant is None else variant
-    return [r for r in study.rows if r["variant"] == v]
-
-
-def _straight(study: Study) -> list[str]:
-    """Names of the straight stops (one road, no extra options), in the set's order."""
-    return [
-        s.name
-        for s in study.scenarios
-        if s.name.startswith("straight_") and s.road_after is None and not s.kwargs
-    ]
 
 
 def _brake_name(brake: str) -> str:
@@ -86,12 +76,12 @@ def best_per_scenario(study: Study, variant: str | None = None) -> list[Best]:
     (default: the headline)."""
     out = []
     order = {c: k for k, c in enumerate(study.controllers)}
-    rows = _in(study, variant)
+    rows = rows_of(study, variant)
     for s in study.scenarios:
         for b in study.brakes:
             runs = [r for r in rows if r["scenario"] == s.name and r["brake"] == b]
             runs = sorted(
-                (r for r in runs if _ok(r)),
+                (r for r in runs if stopped(r)),
                 key=lambda r: (-r["efficiency"], r["stopping_distance"], order[r["controller"]]),
             )
             if not runs:
@@ -135,7 +125,7 @@ def brake_contrast(study: Study, variant: str | None = None) -> list[Contrast]:
         for s in study.scenarios:
             mr = study.row(c, "mr", s.name, variant)
             hy = study.row(c, "hydraulic", s.name, variant)
-            if _ok(mr) and _ok(hy):
+            if stopped(mr) and stopped(hy):
                 pairs.append((s.name, mr, hy))
         if not pairs:
             out.append(Contrast(c, 0, 0, 0, math.nan, math.nan, None, math.nan))
@@ -212,16 +202,16 @@ def summary_table(study: Study, variant: str | None = None) -> list[SummaryRow]:
     """Per controller and brake in ``variant`` (default: every variant, variant-major):
     efficiency over the straight stops, checks passed."""
     out = []
-    straight = set(_straight(study))
+    straight = set(straight_stops(study))
     for v in study.variants if variant is None else (variant,):
-        rows_v = _in(study, v)
+        rows_v = rows_of(study, v)
         for c in study.controllers:
             for b in study.brakes:
                 rows = [r for r in rows_v if r["controller"] == c and r["brake"] == b]
                 eff = [
                     (r["efficiency"], r["scenario"])
                     for r in rows
-                    if r["scenario"] in straight and _ok(r)
+                    if r["scenario"] in straight and stopped(r)
                 ]
                 checks = [
                     r[f"check_{k}"] for r in rows for k in CHECKS if r[f"check_{k}"] is not None
@@ -242,112 +232,11 @@ def summary_table(study: Study, variant: str | None = None) -> list[SummaryRow]:
     return out
 
 
-@dataclass(frozen=True)
-class Pair:
-    """One straight stop of one controller on one brake in two variants."""
-
-    controller: str
-    brake: str
-    scenario: str
-    road: str
-    speed: float  # initial speed [m/s]
-    efficiency: float  # in the headline variant (NaN: it did not stop)
-    efficiency_reference: float  # in the reference variant (NaN: it did not stop)
-
-
-def variant_pairs(study: Study, reference: str) -> list[Pair]:
-    """Every straight stop of every controller and brake: the headline variant's efficiency
-    and ``reference``'s, controller-major, then brake, then the set's order."""
-    out = []
-    for c in study.controllers:
-        for b in study.brakes:
-            for s in _straight(study):
-                a, r = study.row(c, b, s), study.row(c, b, s, reference)
-                out.append(
-                    Pair(
-                        c,
-                        b,
-                        s,
-                        a["road"],
-                        a["speed"],
-                        a["efficiency"] if _ok(a) else math.nan,
-                        r["efficiency"] if _ok(r) else math.nan,
-                    )
-                )
-    return out
-
-
-@dataclass(frozen=True)
-class VariantContrast:
-    """The headline variant against a reference variant, one controller on one brake."""
-
-    variant: str
-    reference: str
-    controller: str
-    brake: str
-    n: int  # straight stops where both stopped
-    mean_efficiency: float  # over those stops, headline variant
-    mean_efficiency_reference: float
-    cost: float  # mean of reference minus headline efficiency [points] (> 0: it costs)
-    largest_cost_scenario: str | None
-    largest_cost: float  # [points]
-    checks_passed: int
-    checks_run: int
-    checks_passed_reference: int
-    checks_run_reference: int
-
-
-def _checks(rows: list[dict[str, Any]]) -> tuple[int, int]:
-    done = [r[f"check_{k}"] for r in rows for k in CHECKS if r[f"check_{k}"] is not None]
-    return sum(1 for x in done if x), len(done)
-
-
-def variant_contrast(study: Study) -> list[VariantContrast]:
-    """Per other variant (reference), controller and brake: what the headline variant costs
-    in efficiency over the straight stops where both stopped (mean and largest, in points),
-    and the checks passed in each over the scenarios both ran."""
-    out = []
-    head = study.headline
-    for ref in study.variants[1:]:
-        pairs = variant_pairs(study, ref)
-        for c in study.controllers:
-            for b in study.brakes:
-                ok = [
-                    p
-                    for p in pairs
-                    if (p.controller, p.brake) == (c, b)
-                    and math.isfinite(p.efficiency)
-                    and math.isfinite(p.efficiency_reference)
-                ]
-                costs = [(POINTS * (p.efficiency_reference - p.efficiency), p.scenario) for p in ok]
-                big = max(costs, key=lambda x: x[0]) if costs else (math.nan, None)
-                mine = [r for r in _in(study, head) if (r["controller"], r["brake"]) == (c, b)]
-                theirs = [r for r in _in(study, ref) if (r["controller"], r["brake"]) == (c, b)]
-                n = len(ok)
-                out.append(
-                    VariantContrast(
-                        head,
-                        ref,
-                        c,
-                        b,
-                        n,
-                        sum(p.efficiency for p in ok) / n if n else math.nan,
-                        sum(p.efficiency_reference for p in ok) / n if n else math.nan,
-                        sum(x for x, _ in costs) / n if n else math.nan,
-                        big[1],
-                        big[0],
-                        *_checks(mine),
-                        *_checks(theirs),
-                    )
-                )
-    return out
-
-
 def summary_text(study: Study) -> str:
     """The terminal's short table: the headline variant's mean and worst efficiency over the
     straight stops and its checks, then each other variant's mean efficiency and checks, and
     what the headline costs against it (points of efficiency)."""
-    n_straight = len(_straight(study))
+    n_straight = len(straight_stops(study))
     head, others = study.headline, study.variants[1:]
     lines = [
         f"mrabs compare: {study.design}, {len(study.rows)} stops "
@@ -504,7 +393,7 @@ def findings(study: Study) -> dict[str, list[str]]:
     ]
     tallies = []
     for v in study.variants:
-        n_run = sum(1 for r in _in(study, v) for c in CHECKS if r[f"check_{c}"] is not None)
+        n_run = sum(1 for r in rows_of(study, v) for c in CHECKS if r[f"check_{c}"] is not None)
         n_fail = sum(1 for f in fails if f.variant == v)
         if n_run:
             tallies.append(f"{n_fail} of {n_run} regulation-style checks failed in {v}")
