@@ -26,9 +26,10 @@ from ._simsteps import (
     rk4_step,
     road_segment,
 )
-from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC
+from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC, field_current_kernel
 from .controllers.protocol import N_MEAS
 from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
+from .slipref import N_SR, P_MODE, slipref_init, slipref_update
 from .vehicle.core import (
     AUX_FZ,
     N_AUX_PER_WHEEL,
@@ -111,6 +112,7 @@ def run_stop(
     opts,
     noise,
     sp,
+    srp,
     rec,
 ):
     """Run one stop in place.
@@ -141,6 +143,9 @@ def run_stop(
         Packed sensing (:func:`mrabs_ctrl.sensing.pack_sensing`): ``sp[S_MODE] == 1`` runs
         the realistic sensing (encoders, accelerometer, speed estimate), else the controllers
         see the true body speed and the ideal (or ``opts[O_TEETH]``-tooth) wheel speeds.
+    srp : ndarray
+        Packed slip-reference estimator (:func:`mrabs_ctrl.slipref.pack_slipref`):
+        ``srp[P_MODE] == 1`` takes the slip reference from the estimate, else ``seg_ref``.
     rec : ndarray, shape (n_rec_max, R_BASE + R_PER_WHEEL * n)
         Recorded samples (``R_*`` layout of :mod:`mrabs_ctrl._simsteps`).
 
@@ -231,6 +236,13 @@ def run_stop(
         for w in range(n):
             v_w = max(v_w, om_in[w] * wp[w, WP_R])
         estimator_init(est, v_w, x[0], sp)
+    # road-adaptive slip reference (mrabs_ctrl.slipref): estimator state, measured actuator
+    adaptive = srp[P_MODE] == 1.0
+    srs_ = np.zeros((n if adaptive else 1, N_SR))
+    ref_ = np.zeros(n)
+    act_ = np.zeros(n)
+    if adaptive:
+        slipref_init(srs_, ref_, srp)
     sub_left = 0  # plant steps until the next control sample
 
     seg = 0
@@ -258,6 +270,16 @@ def run_stop(
             first = active and not was_active
             frac = 1.0 if ramp <= 0.0 else min(t / ramp, 1.0)
             ref_step = opts[O_REFSTEP] if t >= opts[O_REFSTEP_T] else 0.0
+            if adaptive:
+                for w in range(n):
+                    a = x[2 + n + w]  # the ECU's sensor: coil current or line pressure
+                    act_[w] = a if bp[w, BP_TYPE] == HYDRAULIC else field_current_kernel(bp, w, a)
+                slipref_update(
+                    srs_, ref_, om_in, act_, v_sig, active, vp, wp, bp, t_ctrl, v_eps, srp
+                )
+            else:
+                for w in range(n):
+                    ref_[w] = seg_ref[seg, w]
             bad = control_sample(
                 kernel,
                 gains,
@@ -273,7 +295,7 @@ def run_stop(
                 noise,
                 use_noise,
                 demand,
-                seg_ref[seg],
+                ref_,
                 ref_step,
                 t,
                 t_ctrl,
@@ -289,7 +311,9 @@ def run_stop(
                 break
             if k % rec_every == 0 and n_rec < rec.shape[0]:
                 plant_rhs(x, cmd, vp, wp, bp, model, rp, k1, aux)
-                record_row(rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp, v_sig)
+                record_row(
+                    rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp, v_sig, ref_, ref_step
+                )
                 n_rec += 1
             k += 1
         if x[0] < v_stop:
@@ -344,5 +368,5 @@ def run_stop(
     # keep the owners of the borrowed views alive to the end (numba frees after last use)
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
-    keep += renc_.size + est_.size + om_in_.size
+    keep += renc_.size + est_.size + om_in_.size + srs_.size + ref_.size + act_.size
     return n_rec, status, bad, t + 0.0 * keep

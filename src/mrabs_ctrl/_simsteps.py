@@ -67,6 +67,7 @@ __all__ = [
     "R_S",
     "R_SEG",
     "R_SLIP",
+    "R_SLIPREF",
     "R_T",
     "R_TB",
     "R_V",
@@ -100,7 +101,8 @@ R_TB = 4  # brake torque [N m]
 R_FZ = 5  # normal load [N]
 R_MU = 6  # friction coefficient [-]
 R_OMEGA_MEAS = 7  # measured wheel speed [rad/s]
-R_PER_WHEEL = 8
+R_SLIPREF = 8  # slip reference the controller saw [-]
+R_PER_WHEEL = 9
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -218,9 +220,9 @@ def control_sample(
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp, v_sig):
+def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp, v_sig, ref, ref_step):
     """Write one recorded row ``r`` (``R_*`` layout); ``aux`` from the plant at ``x``,
-    ``v_sig`` the controllers' body-speed signal. The
+    ``v_sig`` the controllers' body-speed signal, ``ref + ref_step`` their slip reference. The
     actuator column is the MR coil's field-equivalent current (its state may be the flux
     linkage) or the hydraulic pressure."""
     n = cmd.size
@@ -244,6 +246,7 @@ def record_row(r, x, cmd, om_meas, aux, t, active, seg, bp, v_sig):
         r[b + R_FZ] = aux[w, AUX_FZ]
         r[b + R_MU] = aux[w, AUX_MU]
         r[b + R_OMEGA_MEAS] = om_meas[w]
+        r[b + R_SLIPREF] = ref[w] + ref_step
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

@@ -35,6 +35,7 @@ from .scenario_checks import (
     _whole,
 )
 from .sensing_layout import ACCEL_BIAS, ACCEL_NOISE, EDGE_JITTER, SENSING_MODES
+from .slipref import REF_INITIAL, SLIP_REF_MODES
 from .tyre import MAX_SPEED, ROADS, Road, get_road
 from .vehicle.plant import DEFAULT_V_EPS
 
@@ -79,7 +80,7 @@ class Scenario:
     demand : float
         Driver's final demand as a fraction of each wheel's I_max [-].
     slip_ref : tuple of float or None
-        Fixed slip reference per wheel; ``None``: ``slip_ref_fraction`` of the road's peak.
+        Fixed slip reference per wheel; ``None``: set by ``slip_ref_mode``.
     slip_ref_fraction : float
         Fraction of the road's peak slip used as the reference [-].
     encoder_teeth : int
@@ -116,6 +117,11 @@ class Scenario:
         Realistic sensing: accelerometer residual bias [m/s^2] (deceleration positive).
     accel_noise : float
         Realistic sensing: accelerometer noise per control sample, std [m/s^2].
+    slip_ref_mode : str
+        ``"oracle"``: ``slip_ref_fraction`` of the true road's peak slip, jumping with the road
+        (validation only: an ECU never knows the road); ``"adaptive"``: the online estimate of
+        the friction curve's peak (:mod:`mrabs_ctrl.slipref`,
+        docs/model.md#road-adaptive-slip-reference); ``"fixed"``: ``slip_ref``.
     """
 
     speed: float
@@ -145,9 +151,13 @@ class Scenario:
     encoder_jitter: float
     accel_bias: float
     accel_noise: float
+    slip_ref_mode: str = "oracle"
 
     def slip_references(self, n_wheels: int) -> np.ndarray:
-        """Slip reference per road segment and wheel, shape (n_roads, n_wheels)."""
+        """Slip reference per road segment and wheel, shape (n_roads, n_wheels) (adaptive:
+        the estimator's initial reference, which the simulator replaces by the estimate)."""
+        if self.slip_ref_mode == "adaptive":
+            return np.full((len(self.roads), n_wheels), REF_INITIAL)
         if self.slip_ref is not None:
             return np.tile(np.asarray(self.slip_ref, dtype=float), (len(self.roads), 1))
         peaks = np.array([r.peak_slip for r in self.roads])
@@ -175,7 +185,7 @@ def make_scenario(
     abs_cutoff: float = 2.0,
     ramp_time: float = 0.2,
     demand: float = 1.0,
-    slip_ref: float | Sequence[float] | None = None,
+    slip_ref: str | float | Sequence[float] | None = "oracle",
     slip_ref_fraction: float = 0.9,
     encoder_teeth: int = 0,
     wheel_speed_noise: float = 0.0,
@@ -287,16 +297,28 @@ def make_scenario(
         raise _bad("demand", dem, "is a fraction of I_max: must be in (0, 1]")
     n = design.vehicle.n_wheels
     ref: tuple[float, ...] | None = None
-    if slip_ref is not None:
+    ref_mode = "oracle" if slip_ref is None else slip_ref
+    if not isinstance(ref_mode, str):
+        ref_mode = "fixed"
         try:
             vals = np.broadcast_to(np.asarray(slip_ref, dtype=float), (n,))
         except (TypeError, ValueError):
             raise _bad(
-                "slip_ref", slip_ref, f"give one slip or {n} (one per wheel), each in (0, 1)"
+                "slip_ref",
+                slip_ref,
+                f"choose {' or '.join(map(repr, SLIP_REF_MODES))}, or give one slip or {n} "
+                "(one per wheel), each in (0, 1)",
             ) from None
         if not np.all((vals > 0) & (vals < 1)):
             raise _bad("slip_ref", slip_ref, "slip references must be in (0, 1)")
         ref = tuple(float(x) for x in vals)
+    elif ref_mode not in SLIP_REF_MODES:
+        raise _bad(
+            "slip_ref",
+            slip_ref,
+            f"choose {' or '.join(map(repr, SLIP_REF_MODES))}, or give one slip or {n} "
+            "(one per wheel), each in (0, 1)",
+        )
     frac = _finite("slip_ref_fraction", slip_ref_fraction, lo=0.0)
     if frac > 1.5:
         raise _bad("slip_ref_fraction", frac, "must be in (0, 1.5]")
@@ -376,6 +398,7 @@ def make_scenario(
         encoder_jitter=jitter,
         accel_bias=a_bias,
         accel_noise=a_noise,
+        slip_ref_mode=ref_mode,
     )
     _check_work(design, scen)
     return scen

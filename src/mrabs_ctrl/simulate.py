@@ -33,6 +33,7 @@ from .design.params import Design
 from .errors import DesignError, InputError, SimulationError
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
+from .slipref import pack_slipref
 from .vehicle.core import VP_G, VP_SIN, state_size
 from .vehicle.plant import PlantParams, pack_plant
 
@@ -73,7 +74,8 @@ class SimResult:
     omega, omega_meas : ndarray, shape (n, n_wheels)
         True and measured wheel speed [rad/s].
     slip, slip_ref : ndarray, shape (n, n_wheels)
-        Slip and its reference [-].
+        Slip and the reference the controllers saw [-] (``slip_ref="adaptive"``: the
+        online estimate of :mod:`mrabs_ctrl.slipref`).
     i_cmd : ndarray, shape (n, n_wheels)
         Command after the demand cap [A].
     i : ndarray, shape (n, n_wheels)
@@ -169,6 +171,7 @@ class _Prepared:
     opts: np.ndarray
     noise: np.ndarray
     sp: np.ndarray
+    srp: np.ndarray
     n_rec_max: int
 
 
@@ -235,6 +238,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         opts,
         noise,
         sp,
+        pack_slipref(scen.slip_ref_mode, scen.sample_time),
         n_rec_max,
     )
 
@@ -260,6 +264,7 @@ def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float]:
         p.opts,
         p.noise,
         p.sp,
+        p.srp,
         rec,
     )
     return rec, x, n_rec, status, bad, t_end
@@ -310,10 +315,7 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
         omega=wheel(steps.R_OMEGA),
         omega_meas=wheel(steps.R_OMEGA_MEAS),
         slip=wheel(steps.R_SLIP),
-        slip_ref=p.seg_ref[seg]
-        + np.where(r[:, steps.R_T] >= p.opts[core.O_REFSTEP_T], p.opts[core.O_REFSTEP], 0.0)[
-            :, None
-        ],
+        slip_ref=wheel(steps.R_SLIPREF),
         i_cmd=wheel(steps.R_CMD),
         i=wheel(steps.R_ACT),
         T_b=wheel(steps.R_TB),

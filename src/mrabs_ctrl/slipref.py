@@ -1,0 +1,454 @@
+"""Road-adaptive slip reference: an online estimate of the friction curve's peak slip
+(docs/model.md#road-adaptive-slip-reference).
+
+A real ECU never knows the road. With ``slip_ref="adaptive"`` the slip reference of the
+controllers comes from what the ECU has at each control sample, per wheel:
+
+* the slip ``s = (v - omega R) / max(v, v_eps)`` from its body-speed signal ``v`` (the
+  reference-speed estimate under realistic sensing) and the sensed wheel speed ``omega``;
+* the brake torque inferred from its own actuator: the MR brake's static field torque at the
+  measured field-equivalent coil current plus its viscous torque ``c omega``, or the
+  hydraulic brake's ``K_p p`` from a line-pressure sensor; plus the engine drag at the wheel
+  (design data);
+* design data: the wheel's spin inertia ``J`` and radius ``R``, the vehicle mass and
+  geometry, with the deceleration ``d`` taken from the body-speed signal for the normal load
+  ``Fz_hat = m g`` (quarter car) or ``m (g l_other +- d h) / L`` (motorcycle, static load
+  transfer).
+
+From the wheel equation ``J domega/dt = R Fx - T_b`` the ECU's friction estimate is
+``mu_hat = (T_b_hat + J domega/dt) / (R Fz_hat)``; slip, torque, wheel acceleration and
+deceleration pass through one first-order low-pass (:data:`FILTER_TIME`) so that the pairs
+``(s_f, mu_f)`` stay aligned in time. The pairs are fitted, by exponentially weighted least
+squares (forgetting time :data:`FORGET_TIME`), with a bank of Burckhardt curves
+``mu = c1 (1 - exp(-c2 s)) - c3 s`` (Burckhardt; Kiencke & Nielsen, *Automotive Control
+Systems*), one per fixed ``c2`` of :data:`C2_BANK`, each linear in ``(c1, c3)``; the model of
+smallest weighted residual gives the peak ``s* = ln(c1 c2 / c3) / c2`` (no finite peak:
+:data:`PEAK_NONE`), refined between the neighbouring ``c2`` by the parabola through their
+residuals. The reference is :data:`REF_FRACTION` of ``s*``, clamped to
+``[REF_MIN, REF_MAX]``, rising at most :data:`REF_RISE_RATE`; it starts at
+:data:`REF_INITIAL` and holds its last value while the estimate is not trustworthy
+(:func:`_trusted`). A friction change (the a-priori prediction error of the selected curve
+above :data:`CHANGE_ERROR` for :data:`CHANGE_TIME`) discards the old data, so the estimate
+follows a road change faster than the forgetting alone would.
+
+The kernels are called by the compiled loop (:func:`mrabs_ctrl._simcore.run_stop`) once per
+control sample before the controllers, and by :func:`replay` from Python on a recorded stop.
+Nothing here validates its input: :func:`mrabs_ctrl.scenario.make_scenario` does.
+
+References
+----------
+.. [1] U. Kiencke, L. Nielsen, *Automotive Control Systems*, Springer 2005, sec. 7.1
+   (Burckhardt's friction curve).
+.. [2] S. M. Savaresi, M. Tanelli, *Active Braking Control Systems Design for Vehicles*,
+   Springer 2010, ch. 3 (the wheel equation, friction estimation for ABS).
+.. [3] L. Ljung, *System Identification*, 2nd ed., Prentice Hall 1999, sec. 11.2 (recursive
+   least squares with exponential forgetting).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .brake import BP_CVISC, BP_KP, BP_TYPE, HYDRAULIC, mr_field_torque_kernel
+from .vehicle.core import VP_A, VP_B, VP_G, VP_H, VP_KIND, VP_L, VP_M, WP_J, WP_R, WP_TENG
+
+__all__ = [
+    "C2_BANK",
+    "CHANGE_ERROR",
+    "CHANGE_TIME",
+    "EXCITATION",
+    "FILTER_TIME",
+    "FIT_QUALITY",
+    "FORGET_TIME",
+    "N_SR",
+    "N_SRP",
+    "PEAK_NONE",
+    "REF_FRACTION",
+    "REF_INITIAL",
+    "REF_MAX",
+    "REF_MIN",
+    "REF_RISE_RATE",
+    "SLIP_REF_MODES",
+    "V_MIN",
+    "observe",
+    "pack_slipref",
+    "reference",
+    "slipref_init",
+    "slipref_update",
+]
+
+SLIP_REF_MODES = ("oracle", "adaptive")
+"""Named slip-reference modes (besides a fixed number): ``"oracle"`` is ``slip_ref_fraction``
+of the true road's peak (validation only), ``"adaptive"`` the estimate of this module."""
+
+# --- defaults (docs/model.md#road-adaptive-slip-reference) --------------------------------------
+REF_FRACTION = 0.9
+"""Reference as a fraction of the estimated peak slip [-], as the oracle's default."""
+REF_INITIAL = 0.10
+"""Reference until the first trustworthy estimate [-]: below the peaks of all presets but snow
+(0.06); on snow the wheel then passes the peak early in the stop, where the estimate learns
+the falling side of the curve at once."""
+REF_MIN = 0.03
+"""Smallest reference [-]: half the lowest preset peak (snow, 0.06)."""
+REF_MAX = 0.36
+"""Largest reference [-]: 0.9 of the highest preset peak (cobblestone_dry, 0.40). A road with
+no finite peak in the data (ice, friction still rising) gets this bound."""
+REF_RISE_RATE = 2.0
+"""Fastest rise of the reference [1/s] (0.1 in 50 ms): a new, higher estimate is approached
+at the pace of the slip loop; a falling estimate takes effect at once (the safe side)."""
+PEAK_NONE = 1.0
+"""Peak slip of a fitted curve with no interior maximum (``c3 <= 0`` or ``c1 c2 <= c3``)."""
+FILTER_TIME = 0.004
+"""Time constant of the low-pass on slip, torque, wheel acceleration and deceleration [s]:
+four samples, enough to bring the encoder's wheel-acceleration noise (a tooth-period
+quantisation differentiated at 1 kHz) well below the friction levels, short against the
+engagement transient (50-200 ms) that sweeps the curve."""
+FORGET_TIME = 0.4
+"""Forgetting time of the weighted least squares [s] (factor ``exp(-T / FORGET_TIME)``):
+about one slip-reference adjustment cycle of the PID; data older than a few tenths of a
+second no longer describe the road under the wheel."""
+C2_BANK = np.geomspace(4.0, 400.0, 49)
+"""Fixed ``c2`` of the model bank [-]: log-spaced 4..400 (ratio 1.10), spanning the presets'
+6.5 (cobblestone_dry) to 306 (ice)."""
+N_C2 = C2_BANK.size
+V_MIN = 3.0
+"""Lowest body-speed signal at which pairs are collected [m/s]: below, the slip of a few
+encoder teeth' error is large (and the stop is almost over)."""
+SLIP_MAX_DATA = 0.9
+"""Largest filtered slip of a collected pair [-]: a (nearly) locked wheel's brake holds it at
+the stick torque, not the yield torque the ECU infers."""
+EXCITATION = 0.2
+"""Smallest weighted slip spread of trustworthy data, ``std(s) / mean(s)`` [-]: a sweep of the
+curve (a ramp from 0 has 0.58), not a hold at one slip (an ABS cycle of +-10 % has < 0.1),
+which says nothing of the curvature."""
+MIN_WEIGHT = 0.03
+"""Least data of a trustworthy estimate: the sum of the weights over this many seconds [s]."""
+FIT_QUALITY = 0.08
+"""Largest RMS residual of a trustworthy fit as a fraction of the mean friction [-]."""
+CHANGE_ERROR = 0.25
+"""A-priori prediction error of the selected curve, as a fraction of the prediction, that
+signals a friction change [-] (dry asphalt to snow is -85 %, a wet patch -30 %)."""
+CHANGE_TIME = 0.015
+"""How long the prediction error must stay past :data:`CHANGE_ERROR` [s] before the old data
+are discarded: longer than a slip-loop transient of one road, shorter than its reaction to a
+new one."""
+RIDGE = 1e-9
+"""Ridge on the normal equations (per unit weight) [-]: keeps a fit of data at one slip
+defined; far below any informative data's eigenvalues."""
+
+# --- packed parameters sp ----------------------------------------------------------------------
+P_MODE = 0  # 1.0: adaptive; else the reference is not estimated
+P_FRAC = 1
+P_INIT = 2
+P_MIN = 3
+P_MAX = 4
+P_RISE = 5
+P_TAUF = 6
+P_LAM = 7  # forgetting factor per sample [-]
+P_VMIN = 8
+P_EXC = 9
+P_WMIN = 10  # least sum of weights [-]
+P_FIT = 11
+P_CHERR = 12
+P_CHN = 13  # samples of CHANGE_TIME [-]
+P_NC2 = 14
+P_C2 = 16  # the bank from here
+N_SRP = P_C2 + N_C2
+
+# --- state per wheel st[w] ----------------------------------------------------------------------
+X_INIT = 0  # 1.0 once the first sample is seen
+X_OMPREV = 1  # previous wheel speed [rad/s]
+X_VPREV = 2  # previous body-speed signal [m/s]
+X_SF = 3  # filtered slip [-]
+X_TF = 4  # filtered brake torque [N m]
+X_DOMF = 5  # filtered wheel acceleration [rad/s^2]
+X_DECF = 6  # filtered body deceleration [m/s^2]
+X_MU = 7  # last friction estimate mu_hat [-]
+X_PEAK = 8  # last trustworthy peak slip estimate [-]
+X_REF = 9  # reference [-]
+X_TRUST = 10  # 1.0 while the estimate is trustworthy
+X_BEST = 11  # selected model index
+X_NCH = 12  # samples with the prediction error past the change threshold
+X_FZ = 13  # estimated normal load [N]
+X_W = 14  # sum of weights
+X_S1 = 15  # sum w s
+X_S2 = 16  # sum w s^2
+X_SY = 17  # sum w s y
+X_YY = 18  # sum w y^2
+X_Y1 = 19  # sum w y
+X_BANK = 20  # per model: sum w e^2, sum w e s, sum w e y (e = 1 - exp(-c2 s))
+N_SR = X_BANK + 3 * N_C2
+
+
+def pack_slipref(mode: str, sample_time: float) -> np.ndarray:
+    """Pack the estimator's parameters (the module's defaults), shape (N_SRP,).
+
+    Parameters
+    ----------
+    mode : str
+        ``"adaptive"`` runs the estimator; anything else packs an inactive vector.
+    sample_time : float
+        Control sample time [s].
+    """
+    p = np.zeros(N_SRP)
+    p[P_MODE] = 1.0 if mode == "adaptive" else 0.0
+    p[P_FRAC] = REF_FRACTION
+    p[P_INIT] = REF_INITIAL
+    p[P_MIN] = REF_MIN
+    p[P_MAX] = REF_MAX
+    p[P_RISE] = REF_RISE_RATE
+    p[P_TAUF] = FILTER_TIME
+    p[P_LAM] = math.exp(-sample_time / FORGET_TIME)
+    p[P_VMIN] = V_MIN
+    p[P_EXC] = EXCITATION
+    p[P_WMIN] = MIN_WEIGHT / sample_time
+    p[P_FIT] = FIT_QUALITY
+    p[P_CHERR] = CHANGE_ERROR
+    p[P_CHN] = max(round(CHANGE_TIME / sample_time), 1)
+    p[P_NC2] = N_C2
+    p[P_C2 : P_C2 + N_C2] = C2_BANK
+    return p
+
+
+@nb.njit(cache=True, error_model="numpy")
+def slipref_init(st, ref, srp):
+    """Start every wheel's estimator: no data, the reference at its initial value."""
+    for w in range(st.shape[0]):
+        for j in range(st.shape[1]):
+            st[w, j] = 0.0
+        st[w, X_REF] = srp[P_INIT]
+        st[w, X_PEAK] = srp[P_INIT] / srp[P_FRAC]
+        st[w, X_BEST] = -1.0
+        ref[w] = srp[P_INIT]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _forget(sw, lam):
+    """Multiply every weighted sum of one wheel by ``lam``."""
+    for j in range(X_W, N_SR):
+        sw[j] *= lam
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _fit(sw, k, c2):
+    """Weighted least-squares ``(c1, c3)`` of model ``k`` and its weighted residual."""
+    b = X_BANK + 3 * k
+    ridge = RIDGE * sw[X_W]
+    a11 = sw[b] + ridge
+    a12 = -sw[b + 1]
+    a22 = sw[X_S2] + ridge
+    b1 = sw[b + 2]
+    b2 = -sw[X_SY]
+    det = a11 * a22 - a12 * a12
+    if not det > 0.0:
+        return 0.0, 0.0, math.inf
+    c1 = (a22 * b1 - a12 * b2) / det
+    c3 = (a11 * b2 - a12 * b1) / det
+    res = sw[X_YY] - 2.0 * (c1 * b1 + c3 * b2) + c1 * c1 * sw[b] + 2.0 * c1 * c3 * a12
+    res += c3 * c3 * sw[X_S2]
+    return c1, c3, max(res, 0.0)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _peak(c1, c2, c3):
+    """Peak slip ``ln(c1 c2 / c3) / c2`` of a Burckhardt curve, :data:`PEAK_NONE` without one."""
+    if c3 > 0.0 and c1 * c2 > c3:
+        return min(math.log(c1 * c2 / c3) / c2, PEAK_NONE)
+    return PEAK_NONE
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _estimate(sw, srp):
+    """The bank's fit of one wheel's data: ``(peak, best model, RMS residual / mean mu)``.
+
+    The model of least residual among those with ``c1 > 0``; its peak is moved towards the
+    neighbour's by the vertex of the parabola through the three residuals (at most half a
+    bank step). ``best = -1``: no valid model.
+    """
+    nc = int(srp[P_NC2])
+    best = -1
+    r_best = math.inf
+    for k in range(nc):
+        c1, c3, r = _fit(sw, k, srp[P_C2 + k])
+        if c1 > 0.0 and r < r_best:
+            best = k
+            r_best = r
+    if best < 0:
+        return PEAK_NONE, -1, math.inf
+    c2 = srp[P_C2 + best]
+    c1, c3, _ = _fit(sw, best, c2)
+    peak = _peak(c1, c2, c3)
+    if 0 < best < nc - 1:
+        c1m, c3m, rm = _fit(sw, best - 1, srp[P_C2 + best - 1])
+        c1p, c3p, rp = _fit(sw, best + 1, srp[P_C2 + best + 1])
+        curv = rm - 2.0 * r_best + rp
+        if curv > 0.0 and math.isfinite(curv):
+            off = min(max(0.5 * (rm - rp) / curv, -0.5), 0.5)
+            if off > 0.0:
+                peak += off * (_peak(c1p, srp[P_C2 + best + 1], c3p) - peak)
+            else:
+                peak += -off * (_peak(c1m, srp[P_C2 + best - 1], c3m) - peak)
+    mean_mu = sw[X_Y1] / sw[X_W]
+    quality = math.sqrt(r_best / sw[X_W]) / max(abs(mean_mu), 1e-3)
+    return peak, best, quality
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _trusted(sw, quality, srp):
+    """The data make a trustworthy estimate: enough of them (:data:`MIN_WEIGHT`), spread
+    over the curve (:data:`EXCITATION`) and fitted well (:data:`FIT_QUALITY`)."""
+    wsum = sw[X_W]
+    if wsum < srp[P_WMIN]:
+        return False
+    mean = sw[X_S1] / wsum
+    var = max(sw[X_S2] / wsum - mean * mean, 0.0)
+    return mean > 0.0 and math.sqrt(var) >= srp[P_EXC] * mean and quality <= srp[P_FIT]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def normal_load(vp, w, n, decel):
+    """Estimated normal load of wheel ``w`` [N] from design data and the deceleration
+    ``decel`` [m/s^2]: ``m g`` (quarter car); ``m (g b + d h) / L`` front,
+    ``m (g a - d h) / L`` rear (motorcycle, static load transfer, kept in ``[0, m g]``)."""
+    m = vp[VP_M]
+    g = vp[VP_G]
+    if vp[VP_KIND] == 0 or n == 1:
+        return m * g
+    shift = decel * vp[VP_H]
+    if w == 0:
+        fz = m * (g * vp[VP_B] + shift) / vp[VP_L]
+    else:
+        fz = m * (g * vp[VP_A] - shift) / vp[VP_L]
+    return min(max(fz, 0.0), m * g)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def inferred_torque(bp, wp, w, act, omega):
+    """Brake torque the ECU infers for wheel ``w`` [N m]: the MR brake's static field torque
+    at the measured field-equivalent current ``act`` [A] plus ``c omega``, or ``K_p act`` with
+    ``act`` the measured line pressure [Pa]; plus the engine drag at the wheel."""
+    if bp[w, BP_TYPE] == HYDRAULIC:
+        tb = bp[w, BP_KP] * max(act, 0.0)
+    else:
+        tb = mr_field_torque_kernel(bp, w, act) + bp[w, BP_CVISC] * max(omega, 0.0)
+    return tb + wp[w, WP_TENG]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def observe(sw, s, mu, srp):
+    """Add one ``(slip, mu)`` pair to one wheel's estimator ``sw`` (a row of the state).
+
+    First the friction-change test: while the estimate is trustworthy, a prediction error of
+    the selected curve past :data:`CHANGE_ERROR` for :data:`CHANGE_TIME` discards the old
+    data. Then the weighted sums are forgotten by ``lam`` and the pair added; the bank's fit
+    (:func:`_estimate`) replaces the peak estimate when it is trustworthy (:func:`_trusted`).
+    """
+    k = int(sw[X_BEST])
+    if k >= 0 and sw[X_TRUST] == 1.0:
+        c2 = srp[P_C2 + k]
+        c1, c3, _ = _fit(sw, k, c2)
+        pred = c1 * (1.0 - math.exp(-c2 * s)) - c3 * s
+        if abs(mu - pred) > srp[P_CHERR] * max(abs(pred), 0.05):
+            sw[X_NCH] += 1.0
+        else:
+            sw[X_NCH] = 0.0
+        if sw[X_NCH] >= srp[P_CHN]:
+            _forget(sw, 0.0)  # discard the old road's data
+            sw[X_TRUST] = 0.0
+            sw[X_NCH] = 0.0
+    _forget(sw, srp[P_LAM])
+    sw[X_W] += 1.0
+    sw[X_S1] += s
+    sw[X_S2] += s * s
+    sw[X_SY] += s * mu
+    sw[X_YY] += mu * mu
+    sw[X_Y1] += mu
+    for k in range(int(srp[P_NC2])):
+        e = 1.0 - math.exp(-srp[P_C2 + k] * s)
+        b = X_BANK + 3 * k
+        sw[b] += e * e
+        sw[b + 1] += e * s
+        sw[b + 2] += e * mu
+    if sw[X_W] >= srp[P_WMIN]:
+        peak, best, quality = _estimate(sw, srp)
+        if _trusted(sw, quality, srp):
+            sw[X_TRUST] = 1.0
+            sw[X_PEAK] = peak
+            sw[X_BEST] = best
+        else:
+            sw[X_TRUST] = 0.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def reference(sw, ts, srp):
+    """The slip reference of one wheel [-] from its peak estimate: ``frac * peak`` clamped to
+    ``[REF_MIN, REF_MAX]``, rising at most ``REF_RISE_RATE * ts`` per sample."""
+    target = min(max(srp[P_FRAC] * sw[X_PEAK], srp[P_MIN]), srp[P_MAX])
+    r_now = sw[X_REF]
+    if target > r_now:
+        target = min(target, r_now + srp[P_RISE] * ts)
+    sw[X_REF] = target
+    return target
+
+
+@nb.njit(cache=True, error_model="numpy")
+def slipref_update(st, ref, om_in, act, v_sig, active, vp, wp, bp, ts, v_eps, srp):
+    """One control sample of every wheel's estimator; writes the references into ``ref``.
+
+    Parameters
+    ----------
+    st : ndarray, shape (n, N_SR)
+        Estimator state, updated in place.
+    ref : ndarray, shape (n,)
+        Slip reference per wheel [-] (output).
+    om_in : ndarray, shape (n,)
+        Sensed wheel speeds [rad/s].
+    act : ndarray, shape (n,)
+        Measured actuator: field-equivalent coil current [A] (MR) or pressure [Pa].
+    v_sig : float
+        Body-speed signal [m/s].
+    active : bool
+        ABS active (pairs are collected only then).
+    vp, wp, bp : ndarray
+        Packed design data (mass, geometry, wheel inertia and radius, brake model).
+    ts : float
+        Control sample time [s].
+    v_eps : float
+        Slip denominator floor [m/s].
+    srp : ndarray, shape (N_SRP,)
+    """
+    n = st.shape[0]
+    alpha = ts / (srp[P_TAUF] + ts)
+    for w in range(n):
+        sw = st[w]
+        r_w = wp[w, WP_R]
+        om = om_in[w]
+        s = (v_sig - om * r_w) / max(v_sig, v_eps)
+        tb = inferred_torque(bp, wp, w, act[w], om)
+        if sw[X_INIT] == 0.0:
+            sw[X_INIT] = 1.0
+            sw[X_OMPREV] = om
+            sw[X_VPREV] = v_sig
+            sw[X_SF] = s
+            sw[X_TF] = tb
+            ref[w] = sw[X_REF]
+            continue
+        dom = (om - sw[X_OMPREV]) / ts
+        dec = (sw[X_VPREV] - v_sig) / ts
+        sw[X_OMPREV] = om
+        sw[X_VPREV] = v_sig
+        sw[X_SF] += alpha * (s - sw[X_SF])
+        sw[X_TF] += alpha * (tb - sw[X_TF])
+        sw[X_DOMF] += alpha * (dom - sw[X_DOMF])
+        sw[X_DECF] += alpha * (dec - sw[X_DECF])
+        fz = normal_load(vp, w, n, sw[X_DECF])
+        sw[X_FZ] = fz
+        sf = sw[X_SF]
+        mu = (sw[X_TF] + wp[w, WP_J] * sw[X_DOMF]) / (r_w * max(fz, 1e-9))
+        sw[X_MU] = mu
+        if active and v_sig > srp[P_VMIN] and sw[X_TF] > 0.0 and 0.0 < sf < SLIP_MAX_DATA:
+            observe(sw, sf, mu, srp)
+        ref[w] = reference(sw, ts, srp)
