@@ -61,17 +61,21 @@ __all__ = [
     "CHANGE_TIME",
     "EXCITATION",
     "FILTER_TIME",
+    "FIT_NOISE",
     "FIT_QUALITY",
     "FORGET_TIME",
     "N_SR",
     "N_SRP",
     "PEAK_NONE",
+    "PEAK_REACH",
+    "REACHED",
     "REF_FRACTION",
     "REF_INITIAL",
     "REF_MAX",
     "REF_MIN",
     "REF_RISE_RATE",
     "SLIP_REF_MODES",
+    "TRANSIENT",
     "V_MIN",
     "observe",
     "pack_slipref",
@@ -96,12 +100,24 @@ REF_MIN = 0.03
 REF_MAX = 0.36
 """Largest reference [-]: 0.9 of the highest preset peak (cobblestone_dry, 0.40). A road with
 no finite peak in the data (ice, friction still rising) gets this bound."""
+PEAK_REACH = 1.5
+"""Farthest extrapolation of the peak beyond the data [-]: at most this many times the largest
+slip of the data (friction still rising there: the reference climbs in steps, each one
+sweeping further); a curve falling over all the data puts the peak at or below their
+smallest slip."""
+REACHED = 0.9
+"""Fraction of the reference in force the data's largest slip must reach before a peak beyond
+:data:`PEAK_REACH` times it is trusted [-] (the engagement sweep is complete)."""
+TRANSIENT = 0.03
+"""Largest gap between the raw and the filtered slip of a collected pair [-]: in a faster
+transient (a friction jump, 10-15 /s) the filter's lag pairs a slip with another slip's
+friction."""
 REF_RISE_RATE = 2.0
 """Fastest rise of the reference [1/s] (0.1 in 50 ms): a new, higher estimate is approached
 at the pace of the slip loop; a falling estimate takes effect at once (the safe side)."""
 PEAK_NONE = 1.0
 """Peak slip of a fitted curve with no interior maximum (``c3 <= 0`` or ``c1 c2 <= c3``)."""
-FILTER_TIME = 0.004
+FILTER_TIME = 0.010
 """Time constant of the low-pass on slip, torque, wheel acceleration and deceleration [s]:
 four samples, enough to bring the encoder's wheel-acceleration noise (a tooth-period
 quantisation differentiated at 1 kHz) well below the friction levels, short against the
@@ -126,8 +142,12 @@ curve (a ramp from 0 has 0.58), not a hold at one slip (an ABS cycle of +-10 % h
 which says nothing of the curvature."""
 MIN_WEIGHT = 0.03
 """Least data of a trustworthy estimate: the sum of the weights over this many seconds [s]."""
-FIT_QUALITY = 0.08
-"""Largest RMS residual of a trustworthy fit as a fraction of the mean friction [-]."""
+FIT_QUALITY = 0.10
+"""Largest RMS residual of a trustworthy fit, as a fraction of the mean friction [-], beyond
+:data:`FIT_NOISE`."""
+FIT_NOISE = 0.02
+"""Residual allowed for the noise of ``mu_hat`` [-]: its RMS under realistic sensing is
+0.015-0.02 (the encoder's wheel acceleration through ``J / (R Fz)``, quarter car on snow)."""
 CHANGE_ERROR = 0.25
 """A-priori prediction error of the selected curve, as a fraction of the prediction, that
 signals a friction change [-] (dry asphalt to snow is -85 %, a wet patch -30 %)."""
@@ -173,13 +193,18 @@ X_TRUST = 10  # 1.0 while the estimate is trustworthy
 X_BEST = 11  # selected model index
 X_NCH = 12  # samples with the prediction error past the change threshold
 X_FZ = 13  # estimated normal load [N]
-X_W = 14  # sum of weights
-X_S1 = 15  # sum w s
-X_S2 = 16  # sum w s^2
-X_SY = 17  # sum w s y
-X_YY = 18  # sum w y^2
-X_Y1 = 19  # sum w y
-X_BANK = 20  # per model: sum w e^2, sum w e s, sum w e y (e = 1 - exp(-c2 s))
+X_C1 = 20  # last trustworthy fit: c1 [-]
+X_C2 = 21  # c2 [-]
+X_C3 = 22  # c3 [-]
+X_SMIN = 23  # smallest slip of the data (relaxing to the latest with the forgetting) [-]
+X_SMAX = 24  # largest slip of the data [-]
+X_W = 25  # sum of weights
+X_S1 = 26  # sum w s
+X_S2 = 27  # sum w s^2
+X_SY = 28  # sum w s y
+X_YY = 29  # sum w y^2
+X_Y1 = 30  # sum w y
+X_BANK = 31  # per model: sum w e^2, sum w e s, sum w e y (e = 1 - exp(-c2 s))
 N_SR = X_BANK + 3 * N_C2
 
 
@@ -291,8 +316,8 @@ def _estimate(sw, srp):
                 peak += off * (_peak(c1p, srp[P_C2 + best + 1], c3p) - peak)
             else:
                 peak += -off * (_peak(c1m, srp[P_C2 + best - 1], c3m) - peak)
-    mean_mu = sw[X_Y1] / sw[X_W]
-    quality = math.sqrt(r_best / sw[X_W]) / max(abs(mean_mu), 1e-3)
+    mean_mu = abs(sw[X_Y1] / sw[X_W])
+    quality = math.sqrt(r_best / sw[X_W]) / (mean_mu + FIT_NOISE / srp[P_FIT])
     return peak, best, quality
 
 
@@ -346,11 +371,9 @@ def observe(sw, s, mu, srp):
     data. Then the weighted sums are forgotten by ``lam`` and the pair added; the bank's fit
     (:func:`_estimate`) replaces the peak estimate when it is trustworthy (:func:`_trusted`).
     """
-    k = int(sw[X_BEST])
-    if k >= 0 and sw[X_TRUST] == 1.0:
-        c2 = srp[P_C2 + k]
-        c1, c3, _ = _fit(sw, k, c2)
-        pred = c1 * (1.0 - math.exp(-c2 * s)) - c3 * s
+    if sw[X_BEST] >= 0.0:
+        c2 = sw[X_C2]
+        pred = sw[X_C1] * (1.0 - math.exp(-c2 * s)) - sw[X_C3] * s
         if abs(mu - pred) > srp[P_CHERR] * max(abs(pred), 0.05):
             sw[X_NCH] += 1.0
         else:
@@ -359,6 +382,13 @@ def observe(sw, s, mu, srp):
             _forget(sw, 0.0)  # discard the old road's data
             sw[X_TRUST] = 0.0
             sw[X_NCH] = 0.0
+            sw[X_BEST] = -1.0
+    lam = srp[P_LAM]
+    if sw[X_W] == 0.0:
+        sw[X_SMIN] = s
+        sw[X_SMAX] = s
+    sw[X_SMIN] = min(s, s + (sw[X_SMIN] - s) * lam)
+    sw[X_SMAX] = max(s, s + (sw[X_SMAX] - s) * lam)
     _forget(sw, srp[P_LAM])
     sw[X_W] += 1.0
     sw[X_S1] += s
@@ -374,10 +404,24 @@ def observe(sw, s, mu, srp):
         sw[b + 2] += e * mu
     if sw[X_W] >= srp[P_WMIN]:
         peak, best, quality = _estimate(sw, srp)
-        if _trusted(sw, quality, srp):
+        # an extrapolation is trusted only once the data have reached the reference in force
+        # (the sweep is complete): before, the reference holds
+        reached = sw[X_SMAX] >= REACHED * sw[X_REF] or peak <= PEAK_REACH * sw[X_SMAX]
+        if reached and _trusted(sw, quality, srp):
+            c2 = srp[P_C2 + best]
+            c1, c3, _ = _fit(sw, best, c2)
+            # no extrapolation far beyond the data: rising over all of them, the peak is at
+            # most PEAK_REACH times their largest slip; falling over all of them, at most their
+            # smallest
+            peak = min(peak, PEAK_REACH * sw[X_SMAX])
+            if c1 * c2 * math.exp(-c2 * sw[X_SMIN]) - c3 < 0.0:
+                peak = min(peak, sw[X_SMIN])
             sw[X_TRUST] = 1.0
             sw[X_PEAK] = peak
             sw[X_BEST] = best
+            sw[X_C1] = c1
+            sw[X_C2] = c2
+            sw[X_C3] = c3
         else:
             sw[X_TRUST] = 0.0
 
@@ -449,6 +493,76 @@ def slipref_update(st, ref, om_in, act, v_sig, active, vp, wp, bp, ts, v_eps, sr
         sf = sw[X_SF]
         mu = (sw[X_TF] + wp[w, WP_J] * sw[X_DOMF]) / (r_w * max(fz, 1e-9))
         sw[X_MU] = mu
-        if active and v_sig > srp[P_VMIN] and sw[X_TF] > 0.0 and 0.0 < sf < SLIP_MAX_DATA:
+        steady = abs(s - sf) <= TRANSIENT
+        if (
+            active
+            and v_sig > srp[P_VMIN]
+            and sw[X_TF] > 0.0
+            and 0.0 < sf < SLIP_MAX_DATA
+            and steady
+        ):
             observe(sw, sf, mu, srp)
         ref[w] = reference(sw, ts, srp)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _replay(om, act, v_sig, active, vp, wp, bp, ts, v_eps, srp, out):
+    n = om.shape[1]
+    st = np.zeros((n, N_SR))
+    ref = np.zeros(n)
+    slipref_init(st, ref, srp)
+    for k in range(om.shape[0]):
+        slipref_update(st, ref, om[k], act[k], v_sig[k], active[k], vp, wp, bp, ts, v_eps, srp)
+        for w in range(n):
+            out[k, w, 0] = st[w, X_SF]
+            out[k, w, 1] = st[w, X_MU]
+            out[k, w, 2] = st[w, X_PEAK]
+            out[k, w, 3] = st[w, X_TRUST]
+            out[k, w, 4] = ref[w]
+            out[k, w, 5] = st[w, X_FZ]
+
+
+def replay(design, result):  # type: ignore[no-untyped-def]
+    """Run the estimator of ``slip_ref="adaptive"`` over a recorded stop.
+
+    It reads only what the ECU had (the recorded body-speed signal, measured wheel speeds and
+    actuator), so on a stop recorded at every control sample (``record_every=1``, no
+    ``wheel_speed_noise``) it reproduces the estimator of the closed loop exactly.
+
+    Parameters
+    ----------
+    design : Design
+    result : SimResult
+
+    Returns
+    -------
+    dict of ndarray, each shape (n_samples, n_wheels)
+        ``slip`` (filtered) and ``mu`` (the estimate mu_hat) [-], ``peak`` (estimated peak
+        slip) [-], ``trusted`` (bool), ``slip_ref`` [-] and ``Fz`` (estimated load) [N].
+    """
+    from .vehicle.plant import pack_plant
+
+    scen = result.scenario
+    plant = pack_plant(
+        design, scen.roads[0], brake=scen.brake, v_eps=scen.v_eps, resistances=scen.resistances
+    )
+    ts = scen.sample_time * scen.record_every
+    om = np.ascontiguousarray(result.omega_meas, dtype=float)
+    out = np.zeros((om.shape[0], om.shape[1], 6))
+    _replay(
+        om,
+        np.ascontiguousarray(result.i, dtype=float),
+        np.ascontiguousarray(result.v_est, dtype=float),
+        np.ascontiguousarray(result.abs_active),
+        plant.vp,
+        plant.wp,
+        plant.bp,
+        ts,
+        scen.v_eps,
+        pack_slipref("adaptive", ts),
+        out,
+    )
+    keys = ("slip", "mu", "peak", "trusted", "slip_ref", "Fz")
+    res = {k: out[:, :, j] for j, k in enumerate(keys)}
+    res["trusted"] = res["trusted"] > 0.5
+    return res
