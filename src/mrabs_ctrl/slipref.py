@@ -103,11 +103,11 @@ no finite peak in the data (ice, friction still rising) gets this bound."""
 PEAK_REACH = 1.5
 """Farthest extrapolation of the peak beyond the data [-]: at most this many times the largest
 slip of the data (friction still rising there: the reference climbs in steps, each one
-sweeping further); a curve falling over all the data puts the peak at or below their
-smallest slip."""
+sweeping further); a curve falling over all the data puts the peak at most at their smallest
+slip over this factor (the reference steps down likewise)."""
 REACHED = 0.9
-"""Fraction of the reference in force the data's largest slip must reach before a peak beyond
-:data:`PEAK_REACH` times it is trusted [-] (the engagement sweep is complete)."""
+"""Fraction of the reference in force the data's largest slip must reach before their fit is
+trusted [-] (the engagement sweep is complete)."""
 TRANSIENT = 0.03
 """Largest gap between the raw and the filtered slip of a collected pair [-]: in a faster
 transient (a friction jump, 10-15 /s) the filter's lag pairs a slip with another slip's
@@ -136,10 +136,11 @@ encoder teeth' error is large (and the stop is almost over)."""
 SLIP_MAX_DATA = 0.9
 """Largest filtered slip of a collected pair [-]: a (nearly) locked wheel's brake holds it at
 the stick torque, not the yield torque the ECU infers."""
-EXCITATION = 0.2
+EXCITATION = 0.12
 """Smallest weighted slip spread of trustworthy data, ``std(s) / mean(s)`` [-]: a sweep of the
 curve (a ramp from 0 has 0.58), not a hold at one slip (an ABS cycle of +-10 % has < 0.1),
-which says nothing of the curvature."""
+which says nothing of the curvature. Chosen on the synthetic mu-jumps of the tests
+(a rise sweeps 0.15)."""
 MIN_WEIGHT = 0.03
 """Least data of a trustworthy estimate: the sum of the weights over this many seconds [s]."""
 FIT_QUALITY = 0.10
@@ -402,11 +403,11 @@ def observe(sw, s, mu, srp):
         sw[b] += e * e
         sw[b + 1] += e * s
         sw[b + 2] += e * mu
-    if sw[X_W] >= srp[P_WMIN]:
+    if sw[X_W] >= srp[P_WMIN] and sw[X_NCH] == 0.0:  # no estimate while a change is suspected
         peak, best, quality = _estimate(sw, srp)
-        # an extrapolation is trusted only once the data have reached the reference in force
-        # (the sweep is complete): before, the reference holds
-        reached = sw[X_SMAX] >= REACHED * sw[X_REF] or peak <= PEAK_REACH * sw[X_SMAX]
+        # a fit is trusted only once the data have reached the reference in force (the sweep
+        # is complete) or lie all above it (a friction drop): before, the reference holds
+        reached = sw[X_SMAX] >= REACHED * sw[X_REF] or sw[X_SMIN] >= sw[X_REF]
         if reached and _trusted(sw, quality, srp):
             c2 = srp[P_C2 + best]
             c1, c3, _ = _fit(sw, best, c2)
@@ -415,7 +416,7 @@ def observe(sw, s, mu, srp):
             # smallest
             peak = min(peak, PEAK_REACH * sw[X_SMAX])
             if c1 * c2 * math.exp(-c2 * sw[X_SMIN]) - c3 < 0.0:
-                peak = min(peak, sw[X_SMIN])
+                peak = min(peak, sw[X_SMIN] / PEAK_REACH)
             sw[X_TRUST] = 1.0
             sw[X_PEAK] = peak
             sw[X_BEST] = best

@@ -58,6 +58,15 @@ def _mu_jump(text: str) -> tuple[float, str]:
         ) from None
 
 
+def _slip_ref(text: str) -> str | float:
+    """``--slip-ref``: ``oracle``, ``adaptive`` or a number (anything else is passed on for
+    :func:`~mrabs_ctrl.scenario.make_scenario` to reject with the allowed values)."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def register(sub: Any) -> None:
     """Add ``simulate`` to the ``mrabs`` sub-commands."""
     p = sub.add_parser(
@@ -101,9 +110,13 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--slip-ref",
-        type=float,
-        default=None,
-        help="fixed slip reference [-] (default: 0.9 of the road's peak slip)",
+        type=_slip_ref,
+        default="oracle",
+        metavar="oracle|adaptive|NUMBER",
+        help="slip reference of the controllers: oracle (the default, validation only: 0.9 of "
+        "the true road's peak slip, jumping with the road), adaptive (an online estimate of "
+        "the friction curve's peak) or a fixed slip [-]; with adaptive or a number a "
+        "controller given by name is designed for the design's default road, not --road",
     )
     p.add_argument("--sample-time", type=float, default=1e-3, help="controller period [s]")
     p.add_argument("--plant-step", type=float, default=1e-4, help="RK4 step [s]")
@@ -191,7 +204,9 @@ def _run(args: argparse.Namespace) -> int:
     make_scenario(design, **scenario)  # every option checked before the controller's design
     # a controller given by name is designed for the brake it drives (as compare_brakes does)
     target = design if args.brake in (None, design.brake) else replace(design, brake=args.brake)
-    ctrl = _controller(target, args.controller, args.road)
+    # without the oracle the controller must not know the road: designed for the default one
+    design_road = args.road if args.slip_ref == "oracle" else None
+    ctrl = _controller(target, args.controller, design_road)
     res = simulate(design, ctrl, **scenario)
     metrics = dict(res.metrics)
     road = res.scenario.roads[0].name
@@ -212,12 +227,14 @@ def _run(args: argparse.Namespace) -> int:
                 "speed": args.speed,
                 "brake": res.scenario.brake,
                 "design": design.name,
+                "slip_ref": res.scenario.slip_ref_mode,
             }
         )
     else:
         header = (
             f"{design.name} · controller {res.controller} · {res.scenario.brake} brake · "
-            f"{road} · {args.speed:.2f} m/s · {res.scenario.sensing} sensing"
+            f"{road} · {args.speed:.2f} m/s · {res.scenario.sensing} sensing · "
+            f"{res.scenario.slip_ref_mode} slip reference"
         )
         print(_table(metrics, header))
         for name, pw in metrics["per_wheel"].items():
