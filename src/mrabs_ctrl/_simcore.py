@@ -29,7 +29,8 @@ from ._simsteps import (
 from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC, field_current_kernel
 from .controllers.protocol import N_MEAS
 from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
-from .slipref import N_SR, P_MODE, slipref_init, slipref_update
+from .slipref import slipref_update
+from .slipref_fit import N_SR, P_MODE, slipref_init
 from .vehicle.core import (
     AUX_FZ,
     N_AUX_PER_WHEEL,

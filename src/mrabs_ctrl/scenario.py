@@ -35,7 +35,7 @@ from .scenario_checks import (
     _whole,
 )
 from .sensing_layout import ACCEL_BIAS, ACCEL_NOISE, EDGE_JITTER, SENSING_MODES
-from .slipref import REF_INITIAL, SLIP_REF_MODES
+from .slipref_fit import REF_INITIAL, SLIP_REF_MODES
 from .tyre import MAX_SPEED, ROADS, Road, get_road
 from .vehicle.plant import DEFAULT_V_EPS
 

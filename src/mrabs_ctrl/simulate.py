@@ -33,7 +33,7 @@ from .design.params import Design
 from .errors import DesignError, InputError, SimulationError
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
-from .slipref import pack_slipref
+from .slipref_fit import pack_slipref
 from .vehicle.core import VP_G, VP_SIN, state_size
 from .vehicle.plant import PlantParams, pack_plant
 
