@@ -102,22 +102,29 @@ def test_replay_reproduces_the_closed_loop_and_mu_hat_matches_the_plant():
             assert np.median(rel) < 0.05, (name, w, np.median(rel))
 
 
+def _lock_time_above(res, speed):
+    """Longest time a wheel spends locked (slip > 0.9) with ABS active above ``speed`` [s]."""
+    dt = res.scenario.sample_time * res.scenario.record_every
+    locked = (res.slip > 0.9) & (res.abs_active & (res.v > speed))[:, None]
+    return float(locked.sum(axis=0).max() * dt)
+
+
 @pytest.mark.parametrize("vehicle", ["quarter_car", "motorcycle"])
 def test_closed_loop_adaptive_against_oracle(vehicle):
     """Hydraulic brake, realistic sensing, PID designed once on the design's default road,
     100 km/h, every preset road with a friction peak: the adaptive reference's efficiency is
-    within 0.08 of the oracle's on the same stop, and it locks no wheel longer than the
-    oracle does plus 30 ms.
+    within 0.08 of the oracle's on the same stop, and above 5 m/s it locks no wheel longer
+    than the oracle does (plus two samples).
 
     Not ``lock_time == 0``: the oracle itself locks for up to 0.15 s on some roads under
-    realistic sensing (the speed estimate drifts late in the stop and the true slip with it;
-    neither reference sees it). The efficiency margin covers where the estimate loses to the
-    oracle: cobblestone_dry (peak 0.40, reached by climbing from the initial 0.10 in sweeps
-    of at most PEAK_REACH, 0.04-0.06 lost at 100 km/h) and the curves that are not
-    Burckhardt curves (magic_formula_dry, matlab_abs_table: the bank extrapolates their peak
-    from the rising side, 0.02-0.05 lost). The issue's bar (0.95 for the best of
-    pid/smc/fuzzy) is measured in the report, not asserted here: PID alone, hydraulic, is
-    0.96-0.99 with the oracle on these roads.
+    realistic sensing, in the last metres above the ABS cut-off (2-3 m/s, where the slip
+    dynamics are fastest and the speed estimate has drifted; neither reference sees it).
+    The efficiency margin covers where the estimate loses to the oracle: cobblestone_dry
+    (peak 0.40, reached by climbing from the initial 0.14 in sweeps of at most PEAK_REACH)
+    and the curves that are not Burckhardt curves (magic_formula_dry, matlab_abs_table: the
+    bank extrapolates their peak from the rising side). The issue's bar (0.95 for the best
+    of pid/smc/fuzzy) is measured in the report, not asserted here: PID alone, hydraulic,
+    is 0.96-0.99 with the oracle on these roads.
     """
     d = dataclasses.replace(load_design(vehicle), brake="hydraulic")
     ctrl = make_controller("pid", d)
@@ -130,7 +137,8 @@ def test_closed_loop_adaptive_against_oracle(vehicle):
     for k, road in enumerate(PEAKED_ROADS):
         o, a = res[2 * k].metrics, res[2 * k + 1].metrics
         assert a["efficiency"] >= o["efficiency"] - 0.08, (road, o["efficiency"], a["efficiency"])
-        assert a["lock_time"] <= o["lock_time"] + 0.03, (road, o["lock_time"], a["lock_time"])
+        lock_o, lock_a = (_lock_time_above(r, 5.0) for r in (res[2 * k], res[2 * k + 1]))
+        assert lock_a <= lock_o + 0.002, (road, lock_o, lock_a)
 
 
 def test_batch_equals_single_stops():

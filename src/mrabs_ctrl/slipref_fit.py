@@ -57,20 +57,25 @@ of the true road's peak (validation only), ``"adaptive"`` the estimate of this m
 # --- defaults (docs/model.md#road-adaptive-slip-reference) --------------------------------------
 REF_FRACTION = 0.9
 """Reference as a fraction of the estimated peak slip [-], as the oracle's default."""
-REF_INITIAL = 0.10
-"""Reference until the first trustworthy estimate [-]: below the peaks of all presets but snow
-(0.06); on snow the wheel then passes the peak early in the stop, where the estimate learns
-the falling side of the curve at once."""
+REF_INITIAL = 0.14
+"""Reference until the first trustworthy estimate [-]: 0.9 of a middling preset peak (0.155;
+the presets' peaks are 0.06-0.40, median 0.165). A low road's peak is then passed early in
+the stop, where the estimate learns the falling side at once; a high one is climbed to.
+Chosen on hydraulic PID stops under realistic sensing (quarter car and motorcycle;
+cobblestone_dry 50/100 km/h, matlab_abs_table 50, magic_formula_dry 100, snow 50/100,
+asphalt_wet 50, asphalt_dry 50/100): 0.10, 0.12, 0.14 tried, 0.14 best on the high-peak
+roads at no cost on snow."""
 REF_MIN = 0.03
 """Smallest reference [-]: half the lowest preset peak (snow, 0.06)."""
 REF_MAX = 0.36
 """Largest reference [-]: 0.9 of the highest preset peak (cobblestone_dry, 0.40). A road with
 no finite peak in the data (ice, friction still rising) gets this bound."""
-PEAK_REACH = 1.5
+PEAK_REACH = 2.0
 """Farthest extrapolation of the peak beyond the data [-]: at most this many times the largest
 slip of the data (friction still rising there: the reference climbs in steps, each one
 sweeping further); a curve falling over all the data puts the peak at most at their smallest
-slip over this factor (the reference steps down likewise)."""
+slip over this factor (the reference steps down likewise). 1.5 and 2.0 tried on the stops of
+:data:`REF_INITIAL`: 2.0 climbs to cobblestone_dry's 0.40 in fewer sweeps."""
 REACHED = 0.9
 """Fraction of the reference in force the data's largest slip must reach before their fit is
 trusted [-] (the engagement sweep is complete)."""
