@@ -170,15 +170,18 @@ def test_bad_slip_ref_raises(bad):
 
 
 def test_cli_adaptive(capsys):
-    code = main(
-        ["simulate", "quarter_car", "--controller", "pid", "--road", "snow", "--speed", "10"]
-        + ["--slip-ref", "adaptive", "--json"]
-    )
-    assert code == 0
+    """``--slip-ref adaptive`` runs the estimator, names it in the table's header, and the
+    JSON equals the library's stop of a PID designed for the default road (not ``--road``)."""
+    base = ["simulate", "quarter_car", "--controller", "pid", "--road", "snow", "--speed", "10"]
+    assert main([*base, "--slip-ref", "adaptive"]) == 0
+    assert "adaptive slip reference" in capsys.readouterr().out.splitlines()[0]
+    assert main([*base, "--slip-ref", "adaptive", "--json"]) == 0
     import json
 
     out = json.loads(capsys.readouterr().out)
-    assert out["slip_ref"] == "adaptive" and 0.0 < out["efficiency"] <= 1.0
+    qc = load_design("quarter_car")
+    ref = simulate(qc, make_controller("pid", qc), road="snow", speed=10.0, slip_ref="adaptive")
+    assert out["stopping_distance"] == ref.metrics["stopping_distance"]
 
 
 def test_cli_bad_slip_ref_exits_2_with_one_line(capsys):

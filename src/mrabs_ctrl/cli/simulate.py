@@ -227,7 +227,6 @@ def _run(args: argparse.Namespace) -> int:
                 "speed": args.speed,
                 "brake": res.scenario.brake,
                 "design": design.name,
-                "slip_ref": res.scenario.slip_ref_mode,
             }
         )
     else:
