@@ -26,10 +26,12 @@ from ._simsteps import (
     rk4_step,
     road_segment,
 )
-from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC
+from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC, field_current_kernel
 from .controllers.protocol import N_MEAS
 from .pitchguard import P_COMBINED, P_PROTECT, guard_caps
 from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
+from .slipref import slipref_update
+from .slipref_fit import N_SR, P_MODE, slipref_init
 from .vehicle.core import (
     AUX_FZ,
     N_AUX_PER_WHEEL,
@@ -114,6 +116,7 @@ def run_stop(
     sp,
     gp,
     gs,
+    srp,
     rec,
 ):
     """Run one stop in place.
@@ -150,6 +153,9 @@ def run_stop(
         demand cap of each control sample.
     gs : ndarray, shape (N_GS,)
         Guard state and its time counters, updated in place.
+    srp : ndarray
+        Packed slip-reference estimator (:func:`mrabs_ctrl.slipref.pack_slipref`):
+        ``srp[P_MODE] == 1`` takes the slip reference from the estimate, else ``seg_ref``.
     rec : ndarray, shape (n_rec_max, R_BASE + R_PER_WHEEL * n)
         Recorded samples (``R_*`` layout of :mod:`mrabs_ctrl._simsteps`).
 
@@ -242,6 +248,13 @@ def run_stop(
         for w in range(n):
             v_w = max(v_w, om_in[w] * wp[w, WP_R])
         estimator_init(est, v_w, x[0], sp)
+    # road-adaptive slip reference (mrabs_ctrl.slipref): estimator state, measured actuator
+    adaptive = srp[P_MODE] == 1.0
+    srs_ = np.zeros((n if adaptive else 1, N_SR))
+    ref_ = np.zeros(n)
+    act_ = np.zeros(n)
+    if adaptive:
+        slipref_init(srs_, ref_, srp)
     sub_left = 0  # plant steps until the next control sample
 
     seg = 0
@@ -290,6 +303,16 @@ def run_stop(
                 dem_cap = cap_
                 frac = 1.0
             ref_step = opts[O_REFSTEP] if t >= opts[O_REFSTEP_T] else 0.0
+            if adaptive:
+                for w in range(n):
+                    a = x[2 + n + w]  # the ECU's sensor: coil current or line pressure
+                    act_[w] = a if bp[w, BP_TYPE] == HYDRAULIC else field_current_kernel(bp, w, a)
+                slipref_update(
+                    srs_, ref_, om_in, act_, v_sig, active, vp, wp, bp, t_ctrl, v_eps, srp
+                )
+            else:
+                for w in range(n):
+                    ref_[w] = seg_ref[seg, w]
             bad = control_sample(
                 kernel,
                 gains,
@@ -305,7 +328,7 @@ def run_stop(
                 noise,
                 use_noise,
                 dem_cap,
-                seg_ref[seg],
+                ref_,
                 ref_step,
                 t,
                 t_ctrl,
@@ -321,7 +344,9 @@ def run_stop(
                 break
             if k % rec_every == 0 and n_rec < rec.shape[0]:
                 plant_rhs(x, cmd, vp, wp, bp, model, rp, k1, aux)
-                record_row(rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp, v_sig)
+                record_row(
+                    rec[n_rec], x, cmd, om_meas_prev, aux, t, active, seg, bp, v_sig, ref_, ref_step
+                )
                 n_rec += 1
             k += 1
         if x[0] < v_stop:
@@ -377,4 +402,5 @@ def run_stop(
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
     keep += renc_.size + est_.size + om_in_.size + cap_.size
+    keep += srs_.size + ref_.size + act_.size
     return n_rec, status, bad, t + 0.0 * keep

@@ -34,6 +34,7 @@ from .errors import DesignError, InputError, SimulationError
 from .pitchguard import G_CAPTIME, G_UNLOADTIME, N_GS, guard_of
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
+from .slipref_fit import pack_slipref
 from .vehicle.core import VP_G, VP_SIN, state_size
 from .vehicle.plant import PlantParams, pack_plant
 
@@ -74,7 +75,8 @@ class SimResult:
     omega, omega_meas : ndarray, shape (n, n_wheels)
         True and measured wheel speed [rad/s].
     slip, slip_ref : ndarray, shape (n, n_wheels)
-        Slip and its reference [-].
+        Slip and the reference the controllers saw [-] (``slip_ref="adaptive"``: the
+        online estimate of :mod:`mrabs_ctrl.slipref`).
     i_cmd : ndarray, shape (n, n_wheels)
         Command after the demand cap [A].
     i : ndarray, shape (n, n_wheels)
@@ -171,6 +173,7 @@ class _Prepared:
     noise: np.ndarray
     sp: np.ndarray
     gp: np.ndarray
+    srp: np.ndarray
     n_rec_max: int
 
 
@@ -239,6 +242,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         noise,
         sp,
         gp,
+        pack_slipref(scen.slip_ref_mode, scen.sample_time),
         n_rec_max,
     )
 
@@ -267,6 +271,7 @@ def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float, np
         p.sp,
         p.gp,
         gs,
+        p.srp,
         rec,
     )
     return rec, x, n_rec, status, bad, t_end, gs
@@ -317,10 +322,7 @@ def _finish(design: Design, p: _Prepared, out: tuple) -> SimResult:
         omega=wheel(steps.R_OMEGA),
         omega_meas=wheel(steps.R_OMEGA_MEAS),
         slip=wheel(steps.R_SLIP),
-        slip_ref=p.seg_ref[seg]
-        + np.where(r[:, steps.R_T] >= p.opts[core.O_REFSTEP_T], p.opts[core.O_REFSTEP], 0.0)[
-            :, None
-        ],
+        slip_ref=wheel(steps.R_SLIPREF),
         i_cmd=wheel(steps.R_CMD),
         i=wheel(steps.R_ACT),
         T_b=wheel(steps.R_TB),

@@ -15,7 +15,7 @@ from typing import Any
 
 from .findings import POINTS, findings, summary_table, variant_contrast, variant_pairs
 from .run import Study
-from .scenarios import CHECKS, KMH
+from .scenarios import CHECKS, DESIGN_ROAD_REF, KMH
 
 __all__ = ["TABLE_KEYS", "report_html"]
 
@@ -105,7 +105,7 @@ def _variants(study: Study) -> str:
             (
                 v + (" (headline)" if v == study.headline else ""),
                 d.sensing,
-                "oracle (0.9 of the true road's peak slip)" if d.slip_ref is None else d.slip_ref,
+                _reference_text(d.slip_ref),
                 study.default_road if d.design_road == "default" else "each stop's first road",
                 d.purpose,
             )
@@ -275,3 +275,12 @@ def report_html(
     parts += [f'<h2 id="{a}">{_e(t)}</h2>\n{b}' for a, t, b in sections]
     parts.append("</body></html>")
     return "\n".join(parts) + "\n"
+
+
+def _reference_text(slip_ref: Any) -> str:
+    """A variant's slip reference in words (the variants table)."""
+    if slip_ref is None:
+        return "oracle (0.9 of the true road's peak slip)"
+    if slip_ref == DESIGN_ROAD_REF:
+        return "fixed: 0.9 of the design road's peak slip"
+    return str(slip_ref)

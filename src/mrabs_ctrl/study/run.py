@@ -439,7 +439,7 @@ def run_study(
             out: Any = (_row(d, v.name, name, brake, s, ctrl), None)
         else:
             try:
-                res = simulate(d, ctrl, brake=brake, **s.options(v))
+                res = simulate(d, ctrl, brake=brake, **s.options(v, d))
                 out = (_row(d, v.name, name, brake, s, res), res if s is fig else None)
             except MrabsError as exc:
                 out = (_row(d, v.name, name, brake, s, f"stop failed: {one_line(exc)}"), None)

@@ -58,6 +58,7 @@ __all__ = [
     "StudyScenario",
     "Variant",
     "check_variants",
+    "fixed_reference",
     "jump_pair",
     "study_scenarios",
 ]
@@ -185,11 +186,13 @@ class StudyScenario:
     checks: tuple[str, ...] = ()
     kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
 
-    def options(self, variant: Variant | None = None) -> dict[str, Any]:
+    def options(
+        self, variant: Variant | None = None, design: Design | None = None
+    ) -> dict[str, Any]:
         """Keyword arguments of :func:`~mrabs_ctrl.simulate.simulate` (without ``brake``):
         the ``variant``'s (none: the simulator's defaults), then the road, speed and road
         changes, then :attr:`kwargs` (which win)."""
-        out: dict[str, Any] = {} if variant is None else variant.options()
+        out: dict[str, Any] = {} if variant is None else variant.options(design)
         out.update(road=self.road, speed=self.speed)
         if self.road_after is not None:
             out["road_changes"] = [(self.jump_speed, self.road_after)]
@@ -199,6 +202,9 @@ class StudyScenario:
 
 
 DESIGN_ROADS = ("default", "start")
+DESIGN_ROAD_REF = "design_road"
+"""A variant's ``slip_ref`` that stands for the fixed reference of the design's default road
+(:func:`fixed_reference`)."""
 """Where a variant designs its controllers: on the design's ``default_road`` (once per
 controller and brake) or on the road each stop starts on."""
 
@@ -236,10 +242,20 @@ class Variant:
                 f"{', '.join(DESIGN_ROADS)}"
             )
 
-    def options(self) -> dict[str, Any]:
-        """The variant's :func:`~mrabs_ctrl.simulate.simulate` keyword arguments."""
+    def options(self, design: Design | None = None) -> dict[str, Any]:
+        """The variant's :func:`~mrabs_ctrl.simulate.simulate` keyword arguments.
+
+        ``slip_ref = "design_road"`` (:data:`DESIGN_ROAD_REF`) becomes the fixed number a
+        road-unaware ECU would be given: :data:`~mrabs_ctrl.scenario` 's default fraction (0.9)
+        of the peak slip of ``design``'s ``default_road``, the road its controllers are
+        designed on.
+        """
         out: dict[str, Any] = {"sensing": self.sensing}
-        if self.slip_ref is not None:
+        if self.slip_ref == DESIGN_ROAD_REF:
+            if design is None:
+                raise InputError(f"variant {self.name}: its fixed slip reference needs the design")
+            out["slip_ref"] = fixed_reference(design)
+        elif self.slip_ref is not None:
             out["slip_ref"] = self.slip_ref
         return out
 
@@ -252,6 +268,11 @@ class Variant:
         the design's, named where the variant designs on it."""
         if self.slip_ref is None:
             ref = "the oracle slip reference (0.9 of the true road's peak slip)"
+        elif self.slip_ref == DESIGN_ROAD_REF:
+            ref = (
+                f"a fixed slip reference, 0.9 of the peak slip of "
+                f"{default_road or 'the default road'}"
+            )
         elif isinstance(self.slip_ref, str):
             ref = f"the {self.slip_ref} slip reference"
         else:
@@ -264,15 +285,21 @@ class Variant:
 
 
 VARIANTS: dict[str, Variant] = {
-    # slip_ref=None: the oracle reference, until the road-adaptive reference is merged; then
-    # the realistic entry takes slip_ref="adaptive" (passed on to simulate as it is)
     "realistic": Variant(
         "realistic",
         sensing="realistic",
-        slip_ref=None,
+        slip_ref="adaptive",
         design_road="default",
         purpose="the headline: what an ECU that senses wheel pulses and an accelerometer "
-        "and does not know the road achieves",
+        "and does not know the road achieves, with the road-adaptive slip reference",
+    ),
+    "fixed": Variant(
+        "fixed",
+        sensing="realistic",
+        slip_ref=DESIGN_ROAD_REF,
+        design_road="default",
+        purpose="the same ECU with a fixed slip reference, the one of the road its "
+        "controllers are designed on: what the adaptive reference adds",
     ),
     "oracle": Variant(
         "oracle",
@@ -284,6 +311,12 @@ VARIANTS: dict[str, Variant] = {
     ),
 }
 """The study's variants by name; the first is the headline (the report's first column)."""
+
+
+def fixed_reference(design: Design) -> float:
+    """The fixed slip reference of the ``fixed`` variant: 0.9 (the oracle's fraction) of the
+    peak slip of ``design.default_road`` [-]."""
+    return 0.9 * get_road(design.default_road).peak_slip
 
 
 def check_variants(variants: Sequence[str]) -> tuple[str, ...]:
@@ -326,7 +359,18 @@ def _transition(name: str, first: str, second: str, check: str) -> StudyScenario
     return StudyScenario(name, first, v0, second, JUMP_SPEED, (check,))
 
 
-EXTRA_SCENARIOS: Mapping[str, tuple[StudyScenario, ...]] = {"motorcycle": (), "quarter_car": ()}
+EXTRA_SCENARIOS: Mapping[str, tuple[StudyScenario, ...]] = {
+    "motorcycle": (
+        # the cost of pitch protection: the same stop with it off (it is on by default)
+        StudyScenario(
+            "pitch_off_100_asphalt_dry",
+            "asphalt_dry",
+            100 * KMH,
+            kwargs={"pitch_protection": "off"},
+        ),
+    ),
+    "quarter_car": (),
+}
 """Further stops of the full set per vehicle kind, appended after the regulation-style ones:
 one line each, e.g. ``StudyScenario("pitch_off_asphalt_dry", "asphalt_dry", 100 * KMH,
 kwargs={"pitch_protection": "off"})`` (``kwargs`` go to :func:`~mrabs_ctrl.simulate.simulate`
