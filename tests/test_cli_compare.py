@@ -43,7 +43,7 @@ CONTROLLERS = ("pid", "smc", "fuzzy", "bang_bang", "rule_based", "none")
 FIGURES = (
     [f"controllers_{v}" for v in ("slip", "torque", "distance", "speed")]
     + [f"brakes_{v}" for v in ("slip", "torque", "distance", "speed")]
-    + ["torque_current", "efficiency_heatmap", "variants_oracle"]
+    + ["torque_current", "efficiency_heatmap", "variants_fixed", "variants_oracle"]
     + [f"bode_{c}_{b}" for c in ("pid", "smc", "fuzzy") for b in ("mr", "hydraulic")]
 )
 """The figures of the quick set (no actuator sweep: tests/test_study.py renders that one)."""
@@ -86,7 +86,7 @@ def simulate_cell(capsys: Any, row: dict, scen: StudyScenario) -> dict:
     the cells whose variant designs on the road the stop starts on."""
     variant = VARIANTS[row["variant"]]
     assert variant.road_for(load_design("motorcycle"), scen) == scen.road, "not expressible"
-    opts = scen.options(variant)
+    opts = scen.options(variant, load_design("motorcycle"))
     args = ["--controller", row["controller"], "--brake", row["brake"]]
     args += ["--road", opts.pop("road"), "--speed", repr(opts.pop("speed"))]
     for point, road in opts.pop("road_changes", ()):
@@ -119,7 +119,7 @@ def library_cell(row: dict, scen: StudyScenario) -> dict:
     variant = VARIANTS[row["variant"]]
     d = dataclasses.replace(design, brake=row["brake"])
     ctrl = make_controller(row["controller"], d, road=variant.road_for(design, scen))
-    res = simulate(d, ctrl, brake=row["brake"], **scen.options(variant))
+    res = simulate(d, ctrl, brake=row["brake"], **scen.options(variant, design))
     out = {
         **res.metrics,
         "controller": res.controller,
@@ -174,7 +174,8 @@ def test_a_row_for_every_cell(quick):
     assert STUDY_CONTROLLERS == CONTROLLERS and data["controllers"] == list(CONTROLLERS)
     scens = study_scenarios(load_design("motorcycle"), quick=True)
     assert [s["name"] for s in data["scenarios"]] == [s.name for s in scens]
-    assert [v["name"] for v in data["variants"]] == list(VARIANTS) == ["realistic", "oracle"]
+    names = [v["name"] for v in data["variants"]]
+    assert names == list(VARIANTS) == ["realistic", "fixed", "oracle"]
     cells = [(r["variant"], r["controller"], r["brake"], r["scenario"]) for r in data["rows"]]
     assert cells == [
         (v, c, b, s.name) for v in VARIANTS for c in CONTROLLERS for b in BRAKES for s in scens

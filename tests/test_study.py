@@ -12,6 +12,7 @@ controllers, its figures and the browser test are in tests/test_cli_compare.py.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import signal
@@ -20,6 +21,7 @@ import numpy as np
 import pytest
 
 from _html_refs import references
+from mrabs_ctrl import simulate
 from mrabs_ctrl.design.params import G
 from mrabs_ctrl.errors import InputError
 from mrabs_ctrl.study import (
@@ -57,6 +59,7 @@ from mrabs_ctrl.study.report import (
 )
 from mrabs_ctrl.study.scenarios import (
     ADHESION_MIN,
+    EXTRA_SCENARIOS,
     JUMP_SPEED,
     R13H_JUMP,
     R78_LOW,
@@ -77,6 +80,9 @@ quick set, a mu-jump and an R78 transition (two first roads: four SMC designs)."
 FEW_CONTROLLERS = ("smc", "bang_bang", "none")
 """A designed controller (its record designed in a worker process), a fixed-rule one and the
 no-ABS reference."""
+SMALL_VARIANTS = ("realistic", "oracle")
+"""Variants of the reduced run: the headline and the ceiling (the ``fixed`` variant is
+checked by its options here and end to end in tests/test_cli_compare.py)."""
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +92,9 @@ def small(motorcycle):
     here; the sweep itself is tested in tests/test_actuator_sweep.py)."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(run_module, "SWEEP_VALUES", run_module.SWEEP_VALUES[1::2])
-        return run_study(motorcycle, controllers=FEW_CONTROLLERS, only=FEW, jobs=2)
+        return run_study(
+            motorcycle, controllers=FEW_CONTROLLERS, only=FEW, variants=SMALL_VARIANTS, jobs=2
+        )
 
 
 def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
@@ -100,13 +108,14 @@ def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
     r78 = {"r78_high_mu", "r78_low_mu", "r78_high_low", "r78_low_high"}
     assert r78 <= set(mc) and not r78 & qc  # R78 is a motorcycle regulation
     assert {"r13h_high_low", "r13h_low_high"} <= qc
-    assert len(mc) == 3 * len(ROADS) + 6
+    assert len(mc) == 3 * len(ROADS) + 6 + len(EXTRA_SCENARIOS["motorcycle"])
+    assert mc["pitch_off_100_asphalt_dry"].kwargs == {"pitch_protection": "off"}
     # the default run: every controller on both brakes over the whole set, one row each
     assert STUDY_CONTROLLERS == ("pid", "smc", "fuzzy", "bang_bang", "rule_based", "none")
     assert BRAKES == ("mr", "hydraulic")
-    assert tuple(VARIANTS) == ("realistic", "oracle")  # the headline first
-    assert study_size(motorcycle) == 2 * 6 * 2 * len(mc)
-    assert study_size(quarter_car) == 2 * 6 * 2 * len(qc)
+    assert tuple(VARIANTS) == ("realistic", "fixed", "oracle")  # the headline first
+    assert study_size(motorcycle) == 3 * 6 * 2 * len(mc)
+    assert study_size(quarter_car) == 3 * 6 * 2 * len(qc)
     assert study_size(motorcycle, variants=("oracle",)) == 6 * 2 * len(mc)
     quick = study_scenarios(motorcycle, quick=True)
     assert [s.name for s in quick] == [
@@ -115,7 +124,7 @@ def test_the_set_covers_every_road_speed_and_check(motorcycle, quarter_car):
         "straight_100_snow",
     ]
     assert all(not s.checks for s in quick)
-    assert study_size(motorcycle, quick=True) == 2 * 6 * 2 * 3
+    assert study_size(motorcycle, quick=True) == 3 * 6 * 2 * 3
 
 
 def test_the_variants_are_what_the_ecu_knows(motorcycle):
@@ -129,10 +138,26 @@ def test_the_variants_are_what_the_ecu_knows(motorcycle):
     ref = {} if real.slip_ref is None else {"slip_ref": real.slip_ref}
     assert real.options() == {"sensing": "realistic", **ref}
     assert oracle.options() == {"sensing": "ideal"}
+    # the fixed variant: the same ECU, with the reference of the road it is designed on
+    # (0.9 of the closed-form Burckhardt peak ln(c1 c2 / c3) / c2 of dry asphalt)
+    c1, c2, c3 = 1.2801, 23.99, 0.52
+    peak = math.log(c1 * c2 / c3) / c2
+    fix = VARIANTS["fixed"]
+    assert fix.road_for(motorcycle, snow) == motorcycle.default_road == "asphalt_dry"
+    opts = fix.options(motorcycle)
+    assert opts == {"sensing": "realistic", "slip_ref": pytest.approx(0.9 * peak, rel=1e-3)}
+    with pytest.raises(InputError, match="needs the design"):
+        fix.options()
     fixed = Variant("fixed", sensing="ideal", slip_ref=0.08, design_road="start")
     assert fixed.options() == {"sensing": "ideal", "slip_ref": 0.08}
     s = StudyScenario("x", "snow", 20.0, kwargs={"sensing": "ideal", "demand": 0.5})
-    assert s.options(real) == {"sensing": "ideal", "road": "snow", "speed": 20.0, "demand": 0.5}
+    assert s.options(real) == {
+        "sensing": "ideal",
+        **ref,
+        "road": "snow",
+        "speed": 20.0,
+        "demand": 0.5,
+    }
     assert check_variants(["oracle", "realistic"]) == ("oracle", "realistic")
     for bad in ([], ["oracle", "oracle"], ["psychic"]):
         with pytest.raises(InputError, match="variants"):
@@ -174,9 +199,9 @@ def test_a_row_for_every_cell_in_order(small):
     """Variant-major, then controller, brake, scenario (the set's order); the same keys."""
     cells = [(r["variant"], r["controller"], r["brake"], r["scenario"]) for r in small.rows]
     assert cells == [
-        (v, c, b, s) for v in VARIANTS for c in FEW_CONTROLLERS for b in BRAKES for s in FEW
+        (v, c, b, s) for v in SMALL_VARIANTS for c in FEW_CONTROLLERS for b in BRAKES for s in FEW
     ]
-    assert len(small.rows) == len(VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES) * len(FEW)
+    assert len(small.rows) == len(SMALL_VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES) * len(FEW)
     assert len({tuple(r) for r in small.rows}) == 1
 
 
@@ -232,16 +257,27 @@ def test_realistic_rows_are_the_library_call_designed_on_the_default_road(small,
         assert row[f"check_{c}"] is want, c
 
 
-def test_the_variants_differ_only_in_what_the_controller_sees(small):
-    """Without ABS nothing reads the sensors or the design: the motion of every ``none`` stop
-    is the same in both variants (``lock_time`` is not compared: it counts while the ABS is
-    engaged, which the ECU decides from its speed estimate). The oracle sees the true speed
-    (zero estimate error), the realistic variant does not."""
+def test_the_variants_differ_only_in_what_the_controller_sees(small, motorcycle):
+    """Without ABS no controller reads the sensors or the design: what makes a ``none`` stop
+    of the realistic variant differ from the oracle's is only the motorcycle's pitch
+    protection and combined braking, which act on the sensed deceleration. With them off the
+    motion is the same in both variants (``lock_time`` is not compared: it counts while the
+    ABS is engaged, which the ECU decides from its speed estimate). The oracle sees the true
+    speed (zero estimate error), the realistic variant does not."""
     for b in BRAKES:
+        d = dataclasses.replace(motorcycle, brake=b)
+        scens = {s.name: s for s in study_scenarios(motorcycle)}
         for s in FEW:
-            real, orc = small.row("none", b, s, "realistic"), small.row("none", b, s, "oracle")
+            off = {}
+            for variant in SMALL_VARIANTS:
+                opts = {**scens[s].options(VARIANTS[variant], d), "pitch_protection": "off"}
+                off[variant] = simulate(d, "none", brake=b, **opts).metrics
             for key in ("stopping_distance", "stopping_time", "efficiency", "peak_slip"):
-                assert real[key] == orc[key], (b, s, key)
+                assert off["realistic"][key] == off["oracle"][key], (b, s, key)
+            # the study's oracle row is the same stop with the default protection
+            opts = scens[s].options(VARIANTS["oracle"], d)
+            ref = simulate(d, "none", brake=b, **opts).metrics["stopping_distance"]
+            assert small.row("none", b, s, "oracle")["stopping_distance"] == ref
     for r in small.rows:
         if r["variant"] == "oracle":
             assert r["speed_estimate_rms"] == 0.0
@@ -292,7 +328,7 @@ def test_side_by_side_is_computed_from_the_rows(small):
     line = next(t for t in table if t.startswith("smc         mr "))
     assert line.split()[-1] == f"{x.cost:.1f}"
     assert {(r.variant, r.controller, r.brake) for r in summary_table(small)} == {
-        (v, c, b) for v in VARIANTS for c in FEW_CONTROLLERS for b in BRAKES
+        (v, c, b) for v in SMALL_VARIANTS for c in FEW_CONTROLLERS for b in BRAKES
     }
 
 
@@ -300,8 +336,15 @@ def test_rows_do_not_depend_on_the_jobs(small, motorcycle):
     """One job (designs on the calling thread, stops in turn) gives the numbers of two (designs
     in worker processes, stops on threads), in both variants, and the quick set's cell equals
     the full set's."""
-    one = run_study(motorcycle, controllers=FEW_CONTROLLERS, quick=True, only=(FEW[1],), jobs=1)
-    assert len(one.rows) == len(VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES)
+    one = run_study(
+        motorcycle,
+        controllers=FEW_CONTROLLERS,
+        quick=True,
+        only=(FEW[1],),
+        variants=SMALL_VARIANTS,
+        jobs=1,
+    )
+    assert len(one.rows) == len(SMALL_VARIANTS) * len(FEW_CONTROLLERS) * len(BRAKES)
     for r in one.rows:
         other = small.row(r["controller"], r["brake"], r["scenario"], r["variant"])
         assert json.dumps(r, sort_keys=True) == json.dumps(other, sort_keys=True)
@@ -364,10 +407,10 @@ def test_check_columns_follow_the_metrics(small):
         assert (r["lock_time"] > 0) is bool(r["locked_wheels"])
     # without ABS the driver's full demand locks a wheel once the road turns to low friction
     for b in BRAKES:
-        for v in VARIANTS:
+        for v in SMALL_VARIANTS:
             assert small.row("none", b, "r78_high_low", v)["check_r78_transition"] is False
     fails = {(f.variant, f.controller, f.brake, f.scenario, f.check) for f in failed_checks(small)}
-    for v in VARIANTS:
+    for v in SMALL_VARIANTS:
         assert (v, "none", "mr", "r78_high_low", "r78_transition") in fails
     assert fails == {
         (r["variant"], r["controller"], r["brake"], r["scenario"], c)
@@ -378,7 +421,7 @@ def test_check_columns_follow_the_metrics(small):
 
 
 def test_best_controller_is_the_highest_efficiency(small):
-    for v in VARIANTS:
+    for v in SMALL_VARIANTS:
         for b in best_per_scenario(small, v):
             effs = [
                 r["efficiency"]

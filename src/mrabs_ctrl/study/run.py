@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import math
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -36,10 +35,6 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
-from ..analysis import BodeData, Margins, bode
-from ..brake import TorqueCurve, pack_brake, pressure_command, torque_curve
 from ..compare import ActuatorSweep, actuator_sweep
 from ..controllers import CONTROLLERS, Controller, make_controller
 from ..design.params import Design
@@ -47,8 +42,8 @@ from ..errors import InputError, MrabsError
 from ..simulate import SimResult, simulate
 from ..tyre import get_road
 from ._workers import RECORD_DESIGNERS, build, design_pool, one_line, stop_workers, submit_design
+from .rows import study_row, uniform_rows
 from .scenarios import (
-    CHECKS,
     FIGURE_ROAD,
     FIGURE_SPEED,
     VARIANTS,
@@ -57,6 +52,7 @@ from .scenarios import (
     check_variants,
     study_scenarios,
 )
+from .views import LoopView, TorqueView, bode_view, torque_views
 
 __all__ = [
     "BRAKES",
@@ -81,49 +77,6 @@ SWEEP_VALUES: tuple[float, ...] = (24.0, 48.0, 96.0, 200.0)
 """Supply voltages of the study's actuator sweep [V] (docs/actuator_sweep.md's range)."""
 SWEEP_CONTROLLERS: tuple[str, ...] = ("smc", "bang_bang")
 """Controllers of the actuator sweep (designed per swept value: the fast designs)."""
-_ID_KEYS = ("variant", "controller", "brake", "scenario", "road", "road_after", "speed", "status")
-
-
-@dataclass(frozen=True)
-class LoopView:
-    """The designed loop ``L = C P`` of one controller on one brake, per wheel.
-
-    Attributes
-    ----------
-    controller, brake, road : str
-    speed : float
-        Design speed [m/s].
-    bode : mapping of str to BodeData
-        Wheel name -> Bode data of ``L``.
-    margins : Margins
-        The first wheel's margins as the design record holds them.
-    """
-
-    controller: str
-    brake: str
-    road: str
-    speed: float
-    bode: Mapping[str, BodeData]
-    margins: Margins
-
-
-@dataclass(frozen=True)
-class TorqueView:
-    """One wheel's brake torque against the command current, MR and hydraulic.
-
-    Attributes
-    ----------
-    wheel : str
-    curve : TorqueCurve
-        MR brake at the wheel speed of :data:`~.scenarios.FIGURE_SPEED`.
-    hydraulic : ndarray, shape (n,)
-        Static hydraulic torque ``K_p p_cmd(i)`` at ``curve.current`` [N m]
-        (:func:`mrabs_ctrl.brake.pressure_command`).
-    """
-
-    wheel: str
-    curve: TorqueCurve
-    hydraulic: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -264,76 +217,6 @@ def _check_args(controllers: Sequence[str], jobs: int | None) -> tuple[str, ...]
     return names
 
 
-def _plain(x: Any) -> Any:
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x)
-    return x
-
-
-def _row(
-    design: Design,
-    variant: str,
-    name: str,
-    brake: str,
-    scen: StudyScenario,
-    res: SimResult | str,
-) -> dict[str, Any]:
-    """One study row from a stop, or from a refusal / failure message (a str)."""
-    row: dict[str, Any] = {
-        "variant": variant,
-        "controller": name,
-        "brake": brake,
-        "scenario": scen.name,
-        "road": scen.road,
-        "road_after": scen.road_after,
-        "speed": float(scen.speed),
-    }
-    if isinstance(res, str):
-        row["status"] = "refused"
-        row["note"] = res
-        metrics: Mapping[str, Any] = {}
-    else:
-        metrics = res.metrics
-        row["status"] = res.status
-        for k, v in metrics.items():
-            if k not in ("per_wheel", "status", "note"):
-                row[k] = _plain(v)
-        row["note"] = metrics.get("note")
-        row["locked_wheels"] = " ".join(
-            w for w, pw in metrics["per_wheel"].items() if pw["lock_time"] > 0.0
-        )
-    for c in CHECKS:
-        applies = c in scen.checks
-        row[f"check_{c}"] = (
-            (bool(CHECKS[c].passes(metrics, design)) if metrics else False) if applies else None
-        )
-    return row
-
-
-def _bode_view(name: str, brake: str, d: Design, rec: Any) -> LoopView:
-    data = {w: bode(rec.loop(d, k)) for k, w in enumerate(rec.wheel_names)}
-    return LoopView(name, brake, str(rec.road), float(rec.speed), data, rec.margins[0])
-
-
-def _torque_views(design: Design) -> tuple[TorqueView, ...]:
-    out = []
-    for w, (name, wh) in enumerate(
-        zip(design.vehicle.wheel_names, design.vehicle.wheels, strict=True)
-    ):
-        wb = design.brakes[w]
-        curve = torque_curve(wb.mr, omega=FIGURE_SPEED / wh.radius)
-        bp = pack_brake(wb, "hydraulic")[None, :]
-        hyd = np.array(
-            [wb.hydraulic.torque_gain * pressure_command(bp, 0, float(i)) for i in curve.current]
-        )
-        out.append(TorqueView(name, curve, hyd))
-    return tuple(out)
-
-
 def _sweep(design: Design, jobs: int | None) -> ActuatorSweep | None:
     try:
         return actuator_sweep(
@@ -436,13 +319,13 @@ def run_study(
     def stop(v: Variant, name: str, brake: str, s: StudyScenario, ctrl: Controller | str) -> Any:
         d = designs[brake]
         if isinstance(ctrl, str):
-            out: Any = (_row(d, v.name, name, brake, s, ctrl), None)
+            out: Any = (study_row(d, v.name, name, brake, s, ctrl), None)
         else:
             try:
                 res = simulate(d, ctrl, brake=brake, **s.options(v, d))
-                out = (_row(d, v.name, name, brake, s, res), res if s is fig else None)
+                out = (study_row(d, v.name, name, brake, s, res), res if s is fig else None)
             except MrabsError as exc:
-                out = (_row(d, v.name, name, brake, s, f"stop failed: {one_line(exc)}"), None)
+                out = (study_row(d, v.name, name, brake, s, f"stop failed: {one_line(exc)}"), None)
         if on_stop is not None:
             on_stop()
         return out
@@ -477,7 +360,7 @@ def run_study(
                 continue
             submit(c, rec.controller(designs[c[1]]))
             if c[2] == fig_road:
-                loops.append(_bode_view(c[0], c[1], designs[c[1]], rec))
+                loops.append(bode_view(c[0], c[1], designs[c[1]], rec))
         t_designs = time.perf_counter() - t_start
         t0 = time.perf_counter()
         sweep = None if quick else _sweep(design, jobs)
@@ -514,27 +397,15 @@ def run_study(
         controllers=names,
         brakes=BRAKES,
         scenarios=scens,
-        rows=_uniform(rows),
+        rows=uniform_rows(rows),
         traces=traces,
         figure_scenario="" if fig is None else fig.name,
         figure_controller=fig_ctrl,
         loops=tuple(
             sorted(loops, key=lambda v: (names.index(v.controller), BRAKES.index(v.brake)))
         ),
-        torque=_torque_views(design),
+        torque=torque_views(design),
         sweep=sweep,
         variant_defs={v.name: v for v in vdefs},
         timings={"designs": t_designs, "stops": t_stops, "sweep": t_sweep},
     )
-
-
-def _uniform(rows: list[dict[str, Any]]) -> tuple[dict[str, Any], ...]:
-    """Every row with the same keys in the same order (a refused cell's metrics NaN)."""
-    keys: dict[str, None] = {}
-    for r in rows:
-        keys.update(dict.fromkeys(r))
-    order = [k for k in _ID_KEYS if k in keys]
-    tail = ("note", "locked_wheels")
-    order += [k for k in keys if k not in order and k not in tail and not k.startswith("check_")]
-    order += [k for k in tail if k in keys] + [f"check_{c}" for c in CHECKS]
-    return tuple({k: r.get(k, math.nan) for k in order} for r in rows)
