@@ -48,7 +48,9 @@ from mrabs_ctrl.sensing_layout import (
     PROBE_HOLD,
     PROBE_SLIP,
     RELEASE_SETTLE,
+    S_PDEC,
     X_B,
+    X_DMEAS,
     X_P00,
     X_PW,
     X_V,
@@ -259,11 +261,21 @@ def test_a_freely_rolling_wheel_teaches_the_filter_the_bias():
 
 def test_the_probe_starts_when_the_speed_is_no_longer_known_to_one_percent():
     """The supervisor asks for the last wheel's release once ``sqrt(P_vv) > PROBE_SLIP v``
-    (and only on a vehicle that can spare it), releases only that wheel, and gives it back
-    after it has rolled freely for :data:`PROBE_HOLD`; the next waits :data:`PROBE_GAP`."""
+    (and only on a vehicle that can spare it, while the sensed deceleration less the bias
+    estimate is below ``sp[S_PDEC]``: the probed wheel keeps its load), releases only that
+    wheel, and gives it back after it has rolled freely for :data:`PROBE_HOLD`; the next
+    waits :data:`PROBE_GAP`."""
     sp = _sp((48, 48))
     est, enc, ts, v = np.zeros(N_EST), np.zeros((2, N_ENC)), 1e-3, 10.0
     estimator_init(est, v, v, sp)
+    est[X_P00] = (1.1 * PROBE_SLIP * v) ** 2
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # the default S_PDEC = 0: never
+    sp[S_PDEC] = 5.0
+    est[X_DMEAS], est[X_B] = 5.2, 0.1
+    _probe_step(est, enc, v, 2, True, ts, sp)
+    assert est[X_PW] == -1.0  # braking too hard: the rear would be too light
+    est[X_DMEAS] = 5.0
     est[X_P00] = (0.9 * PROBE_SLIP * v) ** 2
     _probe_step(est, enc, v, 2, True, ts, sp)
     assert est[X_PW] == -1.0  # still known well enough
@@ -372,8 +384,9 @@ _SNOW_REASON = (
     "snow: a 13-15 s stop under continuous slip control gives the estimator no freely "
     "rolling wheel, so the residual accelerometer bias (0.05 m/s^2) integrates unobserved: "
     "RMS ~ b T / sqrt(3) ~ 0.4 m/s (test_snow_misses_by_the_unobservable_bias); the "
-    "estimator's probe (sensing.probe_release: the rear released until it rolls freely) is "
-    "not applied by the simulator (0.07-0.08 m/s on the hydraulic motorcycle when it is)"
+    "estimator's probe (the rear released until it rolls freely) runs only on a hydraulic "
+    "rear brake: the quarter car has no wheel to spare and the MR coil takes ~0.3 s to "
+    "release and re-apply (test_the_probe_brings_the_hydraulic_motorcycle_under_the_bar)"
 )
 
 
@@ -425,6 +438,24 @@ def test_snow_misses_by_the_unobservable_bias(controllers, qc):
     res = simulate(qc, ctrl, road="snow", sensing="realistic")
     drift = ACCEL_BIAS * res.metrics["stopping_time"] / math.sqrt(3.0)
     assert res.metrics["speed_estimate_rms"] == pytest.approx(drift, rel=0.3)
+
+
+def test_the_probe_brings_the_hydraulic_motorcycle_under_the_bar(controllers, mc):
+    """With a hydraulic rear brake the estimator re-anchors itself: when its covariance says
+    the speed is no longer known to 1 % (and the sensed deceleration leaves the rear at least
+    half its static load) it releases the rear until that wheel rolls freely. On snow, where
+    the MR motorcycle drifts by ``b T / sqrt(3)``, the error then stays far below that law
+    and under the bar; the released samples are there in the rear's command (0 while the ABS
+    is active, the front braking)."""
+    hyd = dataclasses.replace(mc, brake="hydraulic")
+    ctrl = make_controller("pid", hyd)
+    res = simulate(hyd, ctrl, road="snow", sensing="realistic")
+    drift = ACCEL_BIAS * res.metrics["stopping_time"] / math.sqrt(3.0)
+    assert res.metrics["speed_estimate_rms"] <= BAR
+    assert res.metrics["speed_estimate_rms"] < 0.5 * drift
+    active = (res.abs_active > 0.5) & (res.v > 3.0)
+    released = active & (res.i_cmd[:, 1] == 0.0) & (res.i_cmd[:, 0] > 0.0)
+    assert np.count_nonzero(released) > 0
 
 
 def test_cli_sensing_option_reaches_the_result(qc, capsys):

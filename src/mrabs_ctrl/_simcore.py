@@ -29,7 +29,16 @@ from ._simsteps import (
 from .brake import BP_HDELAY, BP_TYPE, HYDRAULIC, field_current_kernel
 from .controllers.protocol import N_MEAS
 from .pitchguard import P_COMBINED, P_PROTECT, guard_caps
-from .sensing import N_ENC, N_EST, S_MODE, encoder_init, encoder_step, estimator_init, sense
+from .sensing import (
+    N_ENC,
+    N_EST,
+    S_MODE,
+    encoder_init,
+    encoder_step,
+    estimator_init,
+    probe_release,
+    sense,
+)
 from .slipref import slipref_update
 from .slipref_fit import N_SR, P_MODE, slipref_init
 from .vehicle.core import (
@@ -338,6 +347,8 @@ def run_stop(
                 active,
                 first,
             )
+            if realistic and active:  # the estimator's probe: its wheel released
+                probe_release(est, cmd)
             was_active = active
             if bad != -1:
                 status = ST_NONFINITE

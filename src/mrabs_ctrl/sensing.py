@@ -65,6 +65,7 @@ from .sensing_layout import (
     S_GATE,
     S_LB,
     S_MODE,
+    S_PDEC,
     S_PGAP,
     S_PHOLD,
     S_PMAX,
@@ -283,9 +284,10 @@ def _probe_step(est, enc, v, n, can_probe, ts, sp):
     wheel whose last brake is hydraulic. A single wheel has none to spare (probing the
     quarter car cost 3-3.5 % efficiency on dry roads, measured) and the derived MR coils
     take ~0.3 s to release and re-apply (probing the MR motorcycle's rear added locks). It
-    ends once that wheel has rolled freely (:data:`RELEASE_CURRENT`,
-    :data:`RELEASE_SETTLE`) for :data:`PROBE_HOLD`, correcting speed and bias, or after
-    :data:`PROBE_MAX`.
+    starts only while the sensed deceleration is below ``sp[S_PDEC]`` (the probed wheel
+    keeps its load; none: never). It ends once that wheel has rolled freely
+    (:data:`RELEASE_CURRENT`, :data:`RELEASE_SETTLE`) for :data:`PROBE_HOLD`, correcting
+    speed and bias, or after :data:`PROBE_MAX`.
     """
     pw = int(est[X_PW])
     if pw >= 0:
@@ -297,7 +299,13 @@ def _probe_step(est, enc, v, n, can_probe, ts, sp):
             est[X_PGAP] = 0.0
     else:
         est[X_PGAP] += ts
-        if can_probe and est[X_PGAP] >= sp[S_PGAP] and math.sqrt(est[X_P00]) > sp[S_PSLIP] * v:
+        loaded = est[X_DMEAS] - est[X_B] < sp[S_PDEC]  # the probed rear keeps its load
+        if (
+            can_probe
+            and loaded
+            and est[X_PGAP] >= sp[S_PGAP]
+            and math.sqrt(est[X_P00]) > sp[S_PSLIP] * v
+        ):
             est[X_PW] = n - 1.0
             est[X_PT] = 0.0
             est[X_PFREE] = 0.0
@@ -306,9 +314,9 @@ def _probe_step(est, enc, v, n, can_probe, ts, sp):
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def probe_release(est, cmd):
     """Release the probed wheel: its held command ``cmd[w]`` becomes 0. Meant for the
-    compiled loop, after the controllers while ABS is active; not applied yet (a probed,
-    nearly unloaded motorcycle rear reads faster than the vehicle: it needs a load
-    condition first, docs/model.md#sensing-and-timing).
+    compiled loop, after the controllers while ABS is active (a probe starts only while the
+    probed wheel keeps its load: a nearly unloaded motorcycle rear reads faster than the
+    vehicle, docs/model.md#sensing-and-timing).
 
     Under continuous slip control no wheel rolls freely and the accelerometer bias
     integrates unobserved (docs/model.md#sensing-and-timing); a cycling ABS re-anchors its

@@ -150,7 +150,8 @@ S_PHOLD = 24  # free-rolling time of a probe [s]
 S_FGATE = 25  # gate of a freely rolling wheel [sigmas]
 S_FSLIP = 26  # slip std of a freely rolling wheel [-]
 S_RISEW = 27  # check interval of a released wheel's spin-up [s]
-S_TEETH = 28  # teeth of wheel 0; wheel w at S_TEETH + w
+S_PDEC = 28  # probe only below this sensed deceleration [m/s^2] (0: never)
+S_TEETH = 29  # teeth of wheel 0; wheel w at S_TEETH + w
 N_SP = S_TEETH  # length without the per-wheel teeth
 
 # --- encoder state enc[w, :] ------------------------------------------------------------------
@@ -194,6 +195,7 @@ def pack_sensing(
     accel_noise: float,
     g: float,
     grade: float,
+    probe_decel: float = 0.0,
 ) -> np.ndarray:
     """The packed sensing vector ``sp`` read by the kernels (``S_*`` layout).
 
@@ -213,6 +215,12 @@ def pack_sensing(
         Gravity [m/s^2].
     grade : float
         Road grade angle, uphill positive [rad].
+    probe_decel : float
+        A probe may start only while the sensed deceleration (less the bias estimate) is
+        below this [m/s^2]; 0 (the default) never probes. The simulator gives a motorcycle
+        half its rear-lift deceleration ``g a / h``: the probed rear then keeps at least half
+        its static load, so it rolls at the vehicle's speed (a nearly unloaded rear, released,
+        spins up to a reading faster than the vehicle).
     """
     sp = np.zeros(N_SP + len(teeth))
     sp[S_MODE] = SENSING_MODES[mode]
@@ -225,6 +233,7 @@ def pack_sensing(
     sp[S_GRADE] = grade
     sp[S_DMAX] = DECEL_MAX
     sp[S_DMIN] = DECEL_MIN
+    sp[S_PDEC] = probe_decel
     sp[S_WREL] = WHEEL_SIGMA_REL
     sp[S_WABS] = WHEEL_SIGMA_ABS
     sp[S_GATE] = GATE_SIGMAS

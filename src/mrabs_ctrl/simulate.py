@@ -226,6 +226,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         accel_noise=scen.accel_noise,
         g=float(plant.vp[VP_G]),
         grade=math.asin(float(plant.vp[VP_SIN])),
+        probe_decel=_probe_decel(design, float(plant.vp[VP_G])),
     )
     gp = guard_of(plant.vp, plant.wp, plant.bp, scen)
     return _Prepared(
@@ -245,6 +246,16 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         pack_slipref(scen.slip_ref_mode, scen.sample_time),
         n_rec_max,
     )
+
+
+def _probe_decel(design: Design, g: float) -> float:
+    """Deceleration below which the speed estimator may probe a wheel [m/s^2]: half a
+    motorcycle's rear-lift deceleration ``g a / h`` (the probed rear keeps at least half its
+    static load, docs/model.md#sensing-and-timing); 0 for the quarter car (nothing to spare)."""
+    geo = design.vehicle.geometry
+    if len(design.vehicle.wheels) < 2 or geo.cg_height <= 0.0:
+        return 0.0
+    return 0.5 * g * geo.cg_to_front / geo.cg_height
 
 
 def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float, np.ndarray]:
