@@ -9,6 +9,7 @@ of :mod:`mrabs_ctrl.sensing` as one float vector ``sp`` (``S_*`` slots, built by
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -254,3 +255,21 @@ def pack_sensing(
     sp[S_RISEW] = RISE_WINDOW
     sp[S_TEETH:] = teeth
     return sp
+
+
+def probe_deceleration(design: Any, g: float) -> float:
+    """Deceleration below which the speed estimator may probe a wheel [m/s^2]: half a
+    motorcycle's rear-lift deceleration ``g a / h`` (the probed rear keeps at least half its
+    static load, docs/model.md#sensing-and-timing); 0 for the quarter car (no wheel to spare).
+
+    Parameters
+    ----------
+    design : Design
+        The vehicle (its geometry and wheels).
+    g : float
+        Gravity [m/s^2].
+    """
+    geo = design.vehicle.geometry
+    if len(design.vehicle.wheels) < 2 or geo.cg_height <= 0.0:
+        return 0.0
+    return 0.5 * g * geo.cg_to_front / geo.cg_height

@@ -2,14 +2,12 @@
 
 The nonlinear plant (:mod:`mrabs_ctrl.vehicle.core`) is integrated with RK4 at a fixed
 ``plant_step`` (default 0.1 ms); the controller runs every ``sample_time`` (default 1 ms)
-with zero-order hold. The coil (or hydraulic) dynamics and the amplifier limits are always
+with zero-order hold; the coil (or hydraulic) dynamics and the amplifier limits are always
 in the loop; the driver's demand ramps to full in ``ramp_time`` and bounds every command
-(ABS can only reduce it); below ``abs_cutoff`` the driver's demand holds. A stop runs until
-the body speed falls below ``v_stop`` and reports the full stopping distance
-(docs/model.md#numerics, docs/model.md#sensing-and-timing, docs/model.md#metrics).
-
-:func:`simulate` runs one stop and returns a frozen :class:`SimResult`;
-:func:`simulate_batch` runs many on all cores (the compiled core releases the GIL).
+(ABS only reduces it; below ``abs_cutoff`` it holds). A stop runs until the body speed falls
+below ``v_stop`` (docs/model.md#numerics, #sensing-and-timing, #metrics). :func:`simulate`
+runs one stop and returns a frozen :class:`SimResult`; :func:`simulate_batch` runs many on
+all cores (the compiled core releases the GIL).
 """
 
 from __future__ import annotations
@@ -34,6 +32,7 @@ from .errors import DesignError, InputError, SimulationError
 from .pitchguard import G_CAPTIME, G_UNLOADTIME, N_GS, guard_of
 from .scenario import Scenario, make_scenario
 from .sensing import pack_sensing
+from .sensing_layout import probe_deceleration
 from .slipref_fit import pack_slipref
 from .vehicle.core import VP_G, VP_SIN, state_size
 from .vehicle.plant import PlantParams, pack_plant
@@ -217,6 +216,7 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         noise = np.zeros((1, n))
     n_rec_max = n_samples // scen.record_every + 2
     teeth = tuple(scen.encoder_teeth or w.teeth for w in design.vehicle.wheels)
+    g = float(plant.vp[VP_G])
     sp = pack_sensing(
         scen.sensing,
         teeth,
@@ -224,9 +224,9 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         jitter=scen.encoder_jitter,
         accel_bias=scen.accel_bias,
         accel_noise=scen.accel_noise,
-        g=float(plant.vp[VP_G]),
+        g=g,
         grade=math.asin(float(plant.vp[VP_SIN])),
-        probe_decel=_probe_decel(design, float(plant.vp[VP_G])),
+        probe_decel=probe_deceleration(design, g) * ctrl.info.get("abs", True),  # none: no ECU
     )
     gp = guard_of(plant.vp, plant.wp, plant.bp, scen)
     return _Prepared(
@@ -246,16 +246,6 @@ def _prepare(design: Design, controller: Controller | str, scen: Scenario) -> _P
         pack_slipref(scen.slip_ref_mode, scen.sample_time),
         n_rec_max,
     )
-
-
-def _probe_decel(design: Design, g: float) -> float:
-    """Deceleration below which the speed estimator may probe a wheel [m/s^2]: half a
-    motorcycle's rear-lift deceleration ``g a / h`` (the probed rear keeps at least half its
-    static load, docs/model.md#sensing-and-timing); 0 for the quarter car (nothing to spare)."""
-    geo = design.vehicle.geometry
-    if len(design.vehicle.wheels) < 2 or geo.cg_height <= 0.0:
-        return 0.0
-    return 0.5 * g * geo.cg_to_front / geo.cg_height
 
 
 def _run(p: _Prepared) -> tuple[np.ndarray, np.ndarray, int, int, int, float, np.ndarray]:

@@ -31,7 +31,8 @@ def _constant_kernel(g, s, m):
 def no_abs_controller(design: Design, road: object = None) -> Controller:
     """No ABS: the command equals the driver's demand at every sample."""
     n = design.vehicle.n_wheels
-    return Controller("none", np.zeros((n, 1)), np.zeros((n, 1)), _none_kernel, {})
+    # "abs": False tells the simulator there is no ABS ECU (no speed-estimator probe)
+    return Controller("none", np.zeros((n, 1)), np.zeros((n, 1)), _none_kernel, {"abs": False})
 
 
 def constant_controller(
