@@ -545,3 +545,27 @@ def test_torque_views_match_the_brake_models(small, motorcycle):
         hyd = motorcycle.brakes[w].hydraulic
         cap = hyd.torque_gain * hyd.p_max
         np.testing.assert_allclose(tv.hydraulic, np.minimum(tv.curve.field_torque, cap), rtol=1e-9)
+
+
+def test_the_report_states_what_pitch_protection_costs(motorcycle):
+    """The motorcycle's set carries dry asphalt from 100 km/h with pitch protection off beside
+    the protected stop; the findings state the longer stop from those two rows, and the
+    physics holds: with protection the rear stays down (at most 0.1 s up), without it the
+    PID held at the friction peak lifts it, and the protected stop is the longer one."""
+    st = run_study(
+        motorcycle,
+        controllers=("pid",),
+        only=("straight_100_asphalt_dry", "pitch_off_100_asphalt_dry"),
+        variants=("oracle",),
+        jobs=1,
+    )
+    sentences = findings(st)["pitch protection"]
+    assert len(sentences) == len(BRAKES)
+    for b, text in zip(BRAKES, sentences, strict=True):
+        on = st.row("pid", b, "straight_100_asphalt_dry")
+        off = st.row("pid", b, "pitch_off_100_asphalt_dry")
+        assert on["rear_lift_time"] <= 0.1 < off["rear_lift_time"]
+        d_on, d_off = on["stopping_distance"], off["stopping_distance"]
+        assert d_on > d_off
+        assert text.startswith(f"pid, {b} brake, straight_100_asphalt_dry: with pitch")
+        assert f"{d_on - d_off:.2f} m ({100 * (d_on / d_off - 1):.1f} %) longer" in text

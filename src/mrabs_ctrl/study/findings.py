@@ -407,5 +407,43 @@ def findings(study: Study) -> dict[str, list[str]]:
     }
     if len(study.variants) > 1:
         out[f"{head} against {', '.join(study.variants[1:])}"] = _variant_findings(study)
+    protection = _protection_findings(study)
+    if protection:
+        out["pitch protection"] = protection
     out["failed checks"] = failed
+    return out
+
+
+def _protection_findings(study: Study) -> list[str]:
+    """What pitch protection costs in the headline variant: every stop run with
+    ``pitch_protection="off"`` against its twin (same road, speed and changes, the default
+    protection), per controller and brake: the longer stop and the rear lift it prevents."""
+    out = []
+    for off in (s for s in study.scenarios if s.kwargs.get("pitch_protection") == "off"):
+        same = (off.road, off.speed, off.road_after, off.jump_speed)
+        twin = next(
+            (
+                t
+                for t in study.scenarios
+                if not t.kwargs and (t.road, t.speed, t.road_after, t.jump_speed) == same
+            ),
+            None,
+        )
+        if twin is None:
+            continue
+        for c in study.controllers:
+            for b in study.brakes:
+                r_on, r_off = study.row(c, b, twin.name), study.row(c, b, off.name)
+                d_on, d_off = r_on.get("stopping_distance"), r_off.get("stopping_distance")
+                if r_on["status"] != "stopped" or not d_on or not d_off:
+                    continue
+                lift_on, lift_off = r_on["rear_lift_time"], r_off["rear_lift_time"]
+                head = f"{c}, {b} brake, {twin.name}: with pitch protection {d_on:.2f} m"
+                if r_off["status"] != "stopped":
+                    out.append(f"{head}; without it the run ends {r_off['status']}.")
+                    continue
+                out.append(
+                    f"{head}, {d_on - d_off:.2f} m ({100 * (d_on / d_off - 1):.1f} %) longer "
+                    f"than without it; the rear is up {lift_on:.2f} s against {lift_off:.2f} s."
+                )
     return out
