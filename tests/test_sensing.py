@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrabs_ctrl import make_controller, simulate, simulate_batch
+from mrabs_ctrl import load_design, make_controller, simulate, simulate_batch
 from mrabs_ctrl.cli import main
 from mrabs_ctrl.design.load import design_from_dict
 from mrabs_ctrl.design.params import DEFAULT_ENCODER_TEETH, G
@@ -489,3 +489,26 @@ def test_no_lock_at_walking_speed_with_encoder_speeds(qc, road):
     period = np.mean(2 * math.pi * r / (DEFAULT_ENCODER_TEETH * res.v[slow]))
     assert np.sqrt(np.mean(err**2)) < decel * period  # the period reading lags ~a T
     assert res.metrics["lock_time"] == 0.0
+
+
+@pytest.mark.parametrize("road", ["asphalt_wet", "asphalt_dry"])
+def test_wheel_deceleration_is_not_quantisation_noise(road):
+    """Realistic sensing hands the controllers the wheel deceleration as the difference of the
+    measured wheel speed over a 10 ms baseline (``_simcore.WDECEL_WINDOW``), as an ECU's loop
+    would; over one 1 ms sample the 48-tooth reading's quantisation and jitter made it noise
+    and threw the deceleration-threshold logic (``rule_based``) into permanent release
+    (efficiency 0.12-0.15 measured on these stops). Two computations of the same stop: with
+    a 48-tooth ring the logic now stays close to its result with a 1000-tooth ring, where the
+    quantisation is 20 times finer; ideal sensing keeps its one-sample difference."""
+    from mrabs_ctrl._simcore import WDECEL_WINDOW
+
+    assert WDECEL_WINDOW == pytest.approx(10 * 1e-3)
+    d = dataclasses.replace(load_design("quarter_car"), brake="hydraulic")
+    ctrl = make_controller("rule_based", d)
+    eta = {
+        teeth: simulate(
+            d, ctrl, road=road, speed=20.0, sensing="realistic", encoder_teeth=teeth
+        ).metrics["efficiency"]
+        for teeth in (48, 1000)
+    }
+    assert eta[48] >= eta[1000] - 0.1

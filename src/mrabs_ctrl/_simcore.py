@@ -72,6 +72,10 @@ STIFF_LIMIT = 2.0
 """Largest ``|J| h`` of a plant step: RK4 is stable below 2.785 on the real axis; a step whose
 slip pole ``|J| ~ R^2 Fz mu'_max / (J_w max(v, v_eps))`` would exceed this is sub-stepped
 (docs/model.md#numerics: it binds only at low speed, the last metres of a stop)."""
+WDECEL_WINDOW = 0.01
+"""Realistic sensing: the wheel deceleration the controllers see is the backward difference
+of the measured wheel speed over this baseline [s] (an ECU's 10 ms loop; over one 1 ms
+sample a 48-tooth reading's jitter and quantisation make it noise)."""
 MAX_SPLIT = 256
 """Most sub-steps of one plant step (a stiffer plant is non-physical and ends non-finite)."""
 
@@ -264,6 +268,9 @@ def run_stop(
     act_ = np.zeros(n)
     if adaptive:
         slipref_init(srs_, ref_, srp)
+    n_wd = max(1, int(round(WDECEL_WINDOW / t_ctrl))) if realistic else 1
+    om_hist_ = np.zeros((n_wd, n))  # the last n_wd samples' measured wheel speeds
+    om_hist = _borrow(om_hist_)
     sub_left = 0  # plant steps until the next control sample
 
     seg = 0
@@ -322,6 +329,14 @@ def run_stop(
             else:
                 for w in range(n):
                     ref_[w] = seg_ref[seg, w]
+            # wheel deceleration: a backward difference over one sample (ideal sensing), or
+            # over WDECEL_WINDOW of encoder speeds (realistic: one sample's difference of a
+            # 48-tooth reading is quantisation noise)
+            om_old = om_meas_prev
+            t_base = t_ctrl
+            if realistic:
+                om_old = om_hist[k % n_wd] if k >= n_wd else om_hist[0]
+                t_base = min(k, n_wd) * t_ctrl
             bad = control_sample(
                 kernel,
                 gains,
@@ -329,6 +344,8 @@ def run_stop(
                 meas,
                 cmd,
                 om_meas_prev,
+                om_old,
+                t_base,
                 om_in,
                 v_sig,
                 x,
@@ -347,8 +364,11 @@ def run_stop(
                 active,
                 first,
             )
-            if realistic and active:  # the estimator's probe: its wheel released
-                probe_release(est, cmd)
+            if realistic:
+                for w in range(n):
+                    om_hist[k % n_wd, w] = om_meas_prev[w]
+                if active:  # the estimator's probe: its wheel released
+                    probe_release(est, cmd)
             was_active = active
             if bad != -1:
                 status = ST_NONFINITE
@@ -413,5 +433,5 @@ def run_stop(
     keep = k1_.size + k4_.size + xt_.size + aux_.size + u_.size + cmd_.size + meas_.size
     keep += om_meas_prev_.size + om0_.size + n_delay_.size + dline_.size + enc_.size
     keep += renc_.size + est_.size + om_in_.size + cap_.size
-    keep += srs_.size + ref_.size + act_.size
+    keep += srs_.size + ref_.size + act_.size + om_hist_.size
     return n_rec, status, bad, t + 0.0 * keep

@@ -154,6 +154,8 @@ def control_sample(
     meas,
     cmd,
     om_meas_prev,
+    om_old,
+    t_base,
     om_in,
     v_sig,
     x,
@@ -201,7 +203,7 @@ def control_sample(
         meas[M_OMEGA] = om
         meas[M_RADIUS] = radius
         meas[M_SLIP] = slip_kernel(v_sig, om, radius, v_eps)
-        meas[M_WDECEL] = -(om - om_meas_prev[w]) * radius / t_ctrl if k > 0 else 0.0
+        meas[M_WDECEL] = -(om - om_old[w]) * radius / t_base if k > 0 else 0.0
         meas[M_SLIP_REF] = ref[w] + ref_step
         meas[M_DEMAND] = dem
         meas[M_UMAX] = bp[w, BP_IMAX]
