@@ -131,6 +131,19 @@ def encoder_step(enc, om0, x, t, dt, sp):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _edge_window(enc, w, sp):
+    """The last edge of wheel ``w`` and the window behind it: its count ``k``, its time
+    ``t_k`` [s] and ``m``, the most tooth periods inside the last ``S_WINDOW`` seconds (at
+    least 2, at most ``ENC_RING - 1``)."""
+    k = int(enc[w, E_COUNT])
+    t_k = enc[w, E_TIMES + k % ENC_RING]
+    m = 2
+    while m < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - m - 1) % ENC_RING] <= sp[S_WINDOW]:
+        m += 1
+    return k, t_k, m
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def encoder_speed(enc, w, t, sp):
     """Wheel speed of wheel ``w`` from its edge times at time ``t`` [rad/s].
 
@@ -146,11 +159,7 @@ def encoder_speed(enc, w, t, sp):
     constant speed or deceleration without jitter.
     """
     pitch = _TWO_PI / sp[S_TEETH + w]
-    k = int(enc[w, E_COUNT])
-    t_k = enc[w, E_TIMES + k % ENC_RING]
-    m = 2
-    while m < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - m - 1) % ENC_RING] <= sp[S_WINDOW]:
-        m += 1
+    k, t_k, m = _edge_window(enc, w, sp)
     h = (t_k - enc[w, E_TIMES + (k - m) % ENC_RING]) / m  # mean period [s]
     # normal equations of phi = c0 + c1 u + c2 u^2, u = (t_i - t_k) / h, phi_i = -i [teeth]
     s1 = s2 = s3 = s4 = 0.0
@@ -191,11 +200,7 @@ def encoder_period_speed(enc, w, t, sp):
     :func:`encoder_speed`, whose extrapolation can overshoot a wheel that stops spinning up.
     """
     pitch = _TWO_PI / sp[S_TEETH + w]
-    k = int(enc[w, E_COUNT])
-    t_k = enc[w, E_TIMES + k % ENC_RING]
-    m = 2
-    while m < ENC_RING - 1 and t_k - enc[w, E_TIMES + (k - m - 1) % ENC_RING] <= sp[S_WINDOW]:
-        m += 1
+    k, t_k, m = _edge_window(enc, w, sp)
     om = m * pitch / (t_k - enc[w, E_TIMES + (k - m) % ENC_RING])
     since = t - t_k
     if since > 0.0:
