@@ -12,7 +12,7 @@ brake is released (speed and bias); it stays above the fastest wheel (no wheel t
 than the vehicle while it brakes). With every wheel slipping or locked it integrates the
 accelerometer alone; when its own covariance says the speed is no longer known to 1 %, it
 asks for a probe: one wheel's brake released until it rolls freely (:func:`probe_release`,
-not applied by the simulator yet).
+applied by the simulator after the controllers on a vehicle with a hydraulic rear brake).
 
 All functions are numba kernels called by the compiled simulator loop
 (:func:`mrabs_ctrl._simcore.run_stop`); they can also be called from Python (the tests do).
