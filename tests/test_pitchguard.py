@@ -267,13 +267,9 @@ def test_cli_pitch_protection(tmp_path, capsys):
     gives back the unprotected stop; a bad value exits 2 with one line naming the field."""
     from mrabs_ctrl.design.write import design_toml
 
-    toml = design_toml(load_design("motorcycle"))
-    toml = toml.replace("cg_to_front = 0.7 ", "cg_to_front = 0.55").replace(
-        "cg_to_rear = 0.7 ", "cg_to_rear = 0.85"
-    )
-    toml = toml.replace("cg_height = 0.6 ", "cg_height = 0.65")
     path = tmp_path / "sport.toml"
-    path.write_text(toml, encoding="utf-8")
+    path.write_text(design_toml(SPORT), encoding="utf-8")
+    assert load_design(path).vehicle.geometry == SPORT.vehicle.geometry
     args = ["simulate", str(path), "--controller", "none", "--road", "asphalt_dry", "--json"]
     assert main(args) == 0
     on = json.loads(capsys.readouterr().out)
